@@ -1,0 +1,39 @@
+# Two commands on a fresh machine (Python 3.11, gcc, the package registries):
+#   make demo   creates .venv, installs, builds the FMUs, runs the paper comparison
+#   make test   creates .venv if needed, installs with test extras, runs the test suite
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test lint format fmus bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+fmus: $(STAMP)
+	$(BIN)/ppc-cosim build --out fmus
+
+demo: fmus
+	$(BIN)/ppc-cosim paper --out results/paper
+
+test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+format: $(STAMP)
+	$(BIN)/ruff format .
+	$(BIN)/ruff check --fix .
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py
+
+clean:
+	rm -rf $(VENV) results build dist src/*.egg-info fmus/*.fmu

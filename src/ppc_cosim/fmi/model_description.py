@@ -1,0 +1,72 @@
+"""Complete pythonfmu's modelDescription.xml: units and ModelStructure.
+
+pythonfmu 0.7 writes no units and no ``ModelStructure/InitialUnknowns``;
+FMI 2.0 (section 2.2.8) expects every output and every calculated start
+value among the initial unknowns. Our co-simulation outputs have no direct
+feedthrough (tau is computed inside doStep and held), so each output's
+``dependencies`` is empty.
+"""
+
+from __future__ import annotations
+
+from xml.etree.ElementTree import Element, SubElement
+
+__all__ = ["complete_model_description", "BASE_UNITS"]
+
+BASE_UNITS: dict[str, dict[str, int]] = {
+    "1": {},
+    "s": {"s": 1},
+    "1/s": {"s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+}
+"""SI decomposition of every unit the FMUs use (FMI 2.0 BaseUnit exponents)."""
+
+
+def complete_model_description(root: Element, units: dict[str, str]) -> Element:
+    """Add UnitDefinitions, ``unit`` attributes, output dependencies and InitialUnknowns."""
+    variables = root.find("ModelVariables")
+    used: list[str] = []
+    indices: dict[str, int] = {}
+    for index, scalar in enumerate(variables, start=1):
+        name = scalar.get("name")
+        indices[name] = index
+        unit = units.get(name)
+        real = scalar.find("Real")
+        if unit is not None and real is not None:
+            if unit not in BASE_UNITS:
+                raise KeyError(f"unit {unit!r} of {name} has no BaseUnit definition")
+            real.set("unit", unit)
+            if unit not in used:
+                used.append(unit)
+    if used:
+        definitions = Element("UnitDefinitions")
+        for unit in used:
+            unit_node = SubElement(definitions, "Unit", {"name": unit})
+            SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
+        position = 1 if root[0].tag in ("CoSimulation", "ModelExchange") else 0
+        root.insert(position, definitions)
+
+    structure = root.find("ModelStructure")
+    for child in list(structure):
+        structure.remove(child)
+    outputs = [s for s in variables if s.get("causality") == "output"]
+    calculated = [
+        s
+        for s in variables
+        if s.get("causality") == "output" or (s.get("causality") == "calculatedParameter")
+    ]
+    if outputs:
+        node = SubElement(structure, "Outputs")
+        for scalar in outputs:
+            SubElement(node, "Unknown", {"index": str(indices[scalar.get("name")]), "dependencies": ""})
+    if calculated:
+        node = SubElement(structure, "InitialUnknowns")
+        for scalar in calculated:
+            SubElement(node, "Unknown", {"index": str(indices[scalar.get("name")])})
+    return root

@@ -1,0 +1,180 @@
+"""Base class of the package's pythonfmu slaves: vector variables, units, errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
+
+from ..errors import PpcCosimError
+from ..robot import RobotModel
+from .model_description import complete_model_description
+
+__all__ = ["VectorSlave", "ROBOT_RESOURCE"]
+
+ROBOT_RESOURCE = "robot.urdf"
+"""File name of the robot description inside every FMU's resources folder."""
+
+_PARAMETER = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+_INPUT = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
+_OUTPUT = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
+
+
+class VectorSlave(Fmi2Slave):
+    """pythonfmu slave with per-joint vector variables ``name[i]`` (i from 1).
+
+    Subclasses register their variables in ``__init__`` with :meth:`vector`
+    and :meth:`scalar`, build their model in :meth:`setup` (called when
+    initialisation ends, after the host set start values) and advance it in
+    :meth:`advance`. Package errors become fmi2Error with a one-line message.
+    """
+
+    author = "ppc-cosim developers"
+    license = "MIT"
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.units: dict[str, str] = {}
+        self.robot_description = ROBOT_RESOURCE
+        self.ready = False
+        self.failed = False
+
+    # --- variable registration -------------------------------------------------
+    def _register(self, var, unit: str | None) -> None:
+        self.register_variable(var)
+        if unit:
+            self.units[var.name] = unit
+
+    def vector(
+        self,
+        name: str,
+        kind: str,
+        unit: str,
+        description: str,
+        size: int | None = None,
+    ) -> None:
+        """Register ``self.<name>`` (a float array) as scalars name[1..size].
+
+        ``kind`` is "parameter", "input" or "output".
+        """
+        attrs = {"parameter": _PARAMETER, "input": _INPUT, "output": _OUTPUT}[kind]
+        size = len(getattr(self, name)) if size is None else size
+        for i in range(size):
+            getter = lambda i=i: float(getattr(self, name)[i])  # noqa: E731
+            setter = None if kind == "output" else (lambda v, i=i: self._set_item(name, i, v))
+            initial = Fmi2Initial.exact if kind != "output" else None
+            var = Real(
+                f"{name}[{i + 1}]",
+                getter=getter,
+                setter=setter,
+                initial=initial,
+                description=f"{description} [{i + 1}]" if size > 1 else description,
+                **attrs,
+            )
+            self._register(var, unit)
+
+    def scalar(self, name: str, kind: str, unit: str | None, description: str, type_: str = "real") -> None:
+        """Register the attribute ``self.<name>`` as one scalar variable."""
+        attrs = {"parameter": _PARAMETER, "input": _INPUT, "output": _OUTPUT}[kind]
+        cls = {"real": Real, "integer": Integer, "string": String}[type_]
+        extra = {"initial": Fmi2Initial.exact} if kind != "output" else {}
+        if type_ != "real":
+            attrs = {
+                **attrs,
+                "variability": Fmi2Variability.fixed if kind == "parameter" else Fmi2Variability.discrete,
+            }
+        var = cls(name, description=description, **attrs, **extra)
+        self._register(var, unit)
+
+    def _set_item(self, name: str, index: int, value: float) -> None:
+        array = getattr(self, name)
+        array[index] = value
+
+    def to_xml(self, model_options=None):
+        """pythonfmu's model description plus units and a complete ModelStructure."""
+        root = super().to_xml(model_options or {})
+        return complete_model_description(root, self.units)
+
+    # --- life cycle --------------------------------------------------------------
+    def resource_path(self, name: str) -> Path:
+        """A file of the FMU's resources folder (absolute paths pass through)."""
+        path = Path(name)
+        if path.is_absolute() or self.resources is None:
+            return path
+        return Path(self.resources) / path
+
+    def load_robot(self) -> RobotModel:
+        """The robot of the ``robot_description`` parameter (resources-relative)."""
+        return RobotModel.from_urdf(self.resource_path(self.robot_description))
+
+    def setup(self) -> None:  # pragma: no cover - overridden
+        """Validate start values and build the model (at exit of initialisation)."""
+
+    def advance(self, t: float, h: float) -> bool:  # pragma: no cover - overridden
+        """Advance the model from t to t + h; False means discard."""
+        raise NotImplementedError
+
+    def model_state(self) -> dict:
+        """The model's internal state beyond the FMI variables (JSON-serialisable)."""
+        return {}
+
+    def restore_model_state(self, state: dict) -> None:
+        """Restore what :meth:`model_state` returned."""
+
+    def _get_fmu_state(self) -> dict:
+        state = super()._get_fmu_state()
+        state["__model__"] = self.model_state() if self.ready else None
+        state["__ready__"] = self.ready
+        return state
+
+    def _set_fmu_state(self, state: dict) -> None:
+        state = dict(state)
+        model = state.pop("__model__", None)
+        self.ready = bool(state.pop("__ready__", self.ready))
+        super()._set_fmu_state(state)
+        if model is not None:
+            self.restore_model_state(model)
+
+    def error(self, message: str) -> None:
+        """Log ``message`` with fmi2Error status (one line, no traceback)."""
+        self.log(message, Fmi2Status.error)
+
+    def warning(self, message: str) -> None:
+        """Log ``message`` with fmi2Warning status."""
+        self.log(message, Fmi2Status.warning)
+
+    def exit_initialization_mode(self) -> None:
+        try:
+            self.setup()
+        except PpcCosimError as exc:
+            self.failed = True
+            self.error(f"{self.instance_name}: {exc}")
+            raise _LoggedError(str(exc)) from None
+        self.ready = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if not self.ready:
+            self.error(
+                f"{self.instance_name}: doStep called before initialisation completed"
+                if not self.failed
+                else f"{self.instance_name}: doStep after a failure; reset or free the instance"
+            )
+            return False
+        try:
+            return self.advance(current_time, step_size)
+        except PpcCosimError as exc:
+            self.failed = True
+            self.ready = False
+            self.error(f"{self.instance_name}: {exc}")
+            raise _LoggedError(str(exc)) from None
+
+
+class _LoggedError(Exception):
+    """Raised after the message was logged, so pythonfmu returns fmi2Error."""
+
+
+def as_array(values) -> np.ndarray:
+    """A fresh float array (helper for slaves)."""
+    return np.array(values, dtype=float)

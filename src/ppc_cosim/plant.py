@@ -1,0 +1,190 @@
+"""The uncertain manipulator (paper eq. 9 and Table 2), as plain Python.
+
+    M(q) ddq + C(q, dq) dq + G(q) + Fr(dq) = tau - tau_d(t)
+
+with the true M, C, G equal to the nominal (Table 1) ones divided by
+(1 - mismatch) (Table 2: dM = 0.2 M), Fr_i = coulomb_i sgn(dq_i) + viscous_i dq_i
+and tau_d,i = A_i sin(w t). The state is integrated over each step with the
+torque held (zero-order hold), by fixed-step RK4 or the paper's explicit Euler.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .errors import NonFiniteError, ParameterError
+from .params import finite, positive, positive_int, vector
+from .robot import RobotModel
+
+__all__ = ["PlantParameters", "ManipulatorPlant", "PAPER_DISTURBANCE_AMPLITUDE", "INTEGRATORS"]
+
+PAPER_DISTURBANCE_AMPLITUDE = (4.0, 5.0, 6.0)
+"""Table 2: tau_d = [4, 5, 6] sin(t) N m."""
+
+INTEGRATORS = ("rk4", "euler")
+
+DEFAULT_RK4_SUBSTEPS = 4
+"""RK4 substeps per step (0.25 ms at a 1 ms step); see docs/choices.md."""
+
+
+@dataclass(frozen=True)
+class PlantParameters:
+    """Uncertainty and integration settings of the plant (paper Table 2).
+
+    Vector fields take one value per joint, or a scalar for all joints.
+    ``disturbance_amplitude=None`` means the paper's [4, 5, 6] N m for a
+    3-joint arm and zero for any other arm.
+    """
+
+    mismatch: float = 0.2
+    coulomb: float | tuple[float, ...] = 0.1
+    viscous: float | tuple[float, ...] = 2.0
+    disturbance_amplitude: float | tuple[float, ...] | None = None
+    disturbance_frequency: float = 1.0
+    integrator: Literal["rk4", "euler"] = "rk4"
+    substeps: int = DEFAULT_RK4_SUBSTEPS
+    max_joint_speed: float = 1.0e3
+
+    def __post_init__(self) -> None:
+        mismatch = finite("mismatch", self.mismatch)
+        if mismatch >= 1.0:
+            raise ParameterError("mismatch", self.mismatch, "a number < 1 (dM = mismatch M)")
+        finite("disturbance_frequency", self.disturbance_frequency)
+        if self.integrator not in INTEGRATORS:
+            raise ParameterError("integrator", self.integrator, f"one of {', '.join(INTEGRATORS)}")
+        positive_int("substeps", self.substeps)
+        positive("max_joint_speed", self.max_joint_speed)
+
+    @property
+    def inertia_scale(self) -> float:
+        """Factor from the nominal to the true M, C, G: 1 / (1 - mismatch)."""
+        return 1.0 / (1.0 - float(self.mismatch))
+
+
+@dataclass
+class _Resolved:
+    coulomb: np.ndarray
+    viscous: np.ndarray
+    amplitude: np.ndarray
+    frequency: float
+    substeps: int
+    max_speed: float
+    euler: bool
+
+
+class ManipulatorPlant:
+    """The true, uncertain robot; integrates its state over held-torque steps.
+
+    ``nominal`` is the Table 1 model the controllers use; the plant makes its
+    own true model from it, scaled by ``params.inertia_scale``.
+    """
+
+    def __init__(
+        self,
+        nominal: RobotModel,
+        params: PlantParameters | None = None,
+        q0: np.ndarray | None = None,
+        dq0: np.ndarray | None = None,
+        t0: float = 0.0,
+    ) -> None:
+        self.params = params = params or PlantParameters()
+        n = nominal.n
+        self.nominal = nominal
+        self.true_model = nominal.scaled(params.inertia_scale)
+        amplitude = params.disturbance_amplitude
+        if amplitude is None:
+            amplitude = PAPER_DISTURBANCE_AMPLITUDE if n == 3 else 0.0
+        self._p = _Resolved(
+            coulomb=vector("coulomb", params.coulomb, n, minimum=0.0),
+            viscous=vector("viscous", params.viscous, n, minimum=0.0),
+            amplitude=vector("disturbance_amplitude", amplitude, n),
+            frequency=float(params.disturbance_frequency),
+            substeps=int(params.substeps),
+            max_speed=float(params.max_joint_speed),
+            euler=params.integrator == "euler",
+        )
+        self.t0 = float(t0)
+        self.q0 = np.array(vector("q0", np.zeros(n) if q0 is None else q0, n))
+        self.dq0 = np.array(vector("dq0", np.zeros(n) if dq0 is None else dq0, n))
+        self.reset()
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.nominal.n
+
+    def reset(self) -> None:
+        """Back to the initial state (q0, dq0) at t0."""
+        self.t = self.t0
+        self.q = self.q0.copy()
+        self.dq = self.dq0.copy()
+
+    def disturbance(self, t: float) -> np.ndarray:
+        """tau_d(t) = A sin(w t), N m (Table 2)."""
+        return self._p.amplitude * np.sin(self._p.frequency * t)
+
+    def friction(self, dq: np.ndarray) -> np.ndarray:
+        """Fr(dq) = coulomb sgn(dq) + viscous dq, N m (Table 2; sgn(0) = 0, eq. 1)."""
+        return self._p.coulomb * np.sign(dq) + self._p.viscous * dq
+
+    def acceleration(self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """ddq = M^-1 (tau - tau_d(t) - Fr(dq) - C dq - G) of the true robot, rad/s^2."""
+        return self.true_model.forward_dynamics(q, dq, tau - self.disturbance(t) - self.friction(dq))
+
+    def ee_position(self) -> np.ndarray:
+        """End-effector position of the current state, m."""
+        return self.true_model.ee_position(self.q)
+
+    def step(self, t: float, h: float, tau: np.ndarray) -> None:
+        """Advance the state from t to t + h with tau held (RK4 or explicit Euler substeps).
+
+        Raises :class:`NonFiniteError` if tau or the new state is not finite or
+        a joint speed exceeds ``max_joint_speed``; the state is then unchanged.
+        """
+        tau = np.asarray(tau, dtype=float)
+        if not np.all(np.isfinite(tau)):
+            raise NonFiniteError("input tau", t, tau.tolist())
+        q, dq = self.q, self.dq
+        k = self._p.substeps
+        dt = h / k
+        for i in range(k):
+            ts = t + i * dt
+            if self._p.euler:
+                ddq = self.acceleration(ts, q, dq, tau)
+                q, dq = q + dt * dq, dq + dt * ddq
+            else:
+                q, dq = self._rk4(ts, dt, q, dq, tau)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            raise NonFiniteError("plant state (q, dq)", t + h, np.concatenate([q, dq]).tolist())
+        if np.any(np.abs(dq) > self._p.max_speed):
+            raise NonFiniteError(
+                f"plant state diverged: |dq| > max_joint_speed = {self._p.max_speed:g} rad/s; dq",
+                t + h,
+                dq.tolist(),
+            )
+        self.q, self.dq, self.t = q, dq, t + h
+
+    def _rk4(self, t, dt, q, dq, tau):
+        a1 = self.acceleration(t, q, dq, tau)
+        q2, dq2 = q + 0.5 * dt * dq, dq + 0.5 * dt * a1
+        a2 = self.acceleration(t + 0.5 * dt, q2, dq2, tau)
+        q3, dq3 = q + 0.5 * dt * dq2, dq + 0.5 * dt * a2
+        a3 = self.acceleration(t + 0.5 * dt, q3, dq3, tau)
+        q4, dq4 = q + dt * dq3, dq + dt * a3
+        a4 = self.acceleration(t + dt, q4, dq4, tau)
+        q_new = q + dt / 6.0 * (dq + 2.0 * dq2 + 2.0 * dq3 + dq4)
+        dq_new = dq + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        return q_new, dq_new
+
+    def get_state(self) -> dict:
+        """The full internal state, JSON-serialisable (for FMU get/set state)."""
+        return {"t": self.t, "q": self.q.tolist(), "dq": self.dq.tolist()}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`."""
+        self.t = float(state["t"])
+        self.q = np.array(state["q"], dtype=float)
+        self.dq = np.array(state["dq"], dtype=float)
