@@ -1,45 +1,36 @@
-"""The ``ppc-cosim`` command line."""
+"""The ``ppc-cosim`` command line: discovers the subcommands in :mod:`ppc_cosim.commands`."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import pkgutil
 import sys
 from collections.abc import Sequence
 
+from . import commands
 from .errors import PpcCosimError
 
-__all__ = ["main"]
-
-
-def _cmd_build(args: argparse.Namespace) -> int:
-    from .build import build_fmus
-
-    paths = build_fmus(args.out, robot_urdf=args.robot, names=args.names or None)
-    for path in paths:
-        print(path)
-    return 0
+__all__ = ["main", "make_parser"]
 
 
 def make_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand."""
-    from .robots import PAPER_URDF
-
+    """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
         prog="ppc-cosim",
         description="Prescribed-performance robot control as FMI 2.0 co-simulation FMUs.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    build = sub.add_parser("build", help="build every FMU into a folder", description="Build the FMUs.")
-    build.add_argument("--out", default="fmus", help="output folder (default: fmus)")
-    build.add_argument("--robot", default=str(PAPER_URDF), help="URDF robot description to embed")
-    build.add_argument("names", nargs="*", help="FMUs to build (default: all)")
-    build.set_defaults(func=_cmd_build)
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        command = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
+        module.add_arguments(command)
+        command.set_defaults(func=module.run)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point: run one subcommand; package errors print one line and exit 1."""
+    """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130."""
     parser = make_parser()
     args = parser.parse_args(argv)
     try:
