@@ -26,8 +26,11 @@ PAPER_DISTURBANCE_AMPLITUDE = (4.0, 5.0, 6.0)
 
 INTEGRATORS = ("rk4", "euler")
 
-DEFAULT_RK4_SUBSTEPS = 4
-"""RK4 substeps per step (0.25 ms at a 1 ms step); see docs/choices.md."""
+_MAX_REVERSALS_PER_SUBSTEP = 4
+_BISECTIONS = 30
+
+DEFAULT_RK4_SUBSTEPS = 1
+"""RK4 substeps per communication step; reversal-locating RK4 is exact to ~1e-12 at 1 ms (docs/choices.md)."""
 
 
 @dataclass(frozen=True)
@@ -126,13 +129,18 @@ class ManipulatorPlant:
         """tau_d(t) = A sin(w t), N m (Table 2)."""
         return self._p.amplitude * np.sin(self._p.frequency * t)
 
-    def friction(self, dq: np.ndarray) -> np.ndarray:
-        """Fr(dq) = coulomb sgn(dq) + viscous dq, N m (Table 2; sgn(0) = 0, eq. 1)."""
-        return self._p.coulomb * np.sign(dq) + self._p.viscous * dq
+    def friction(self, dq: np.ndarray, sign: np.ndarray | None = None) -> np.ndarray:
+        """Fr(dq) = coulomb sgn(dq) + viscous dq, N m (Table 2; sgn(0) = 0, eq. 1).
 
-    def acceleration(self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        ``sign`` replaces sgn(dq) where the integrator holds the friction branch fixed.
+        """
+        return self._p.coulomb * (np.sign(dq) if sign is None else sign) + self._p.viscous * dq
+
+    def acceleration(
+        self, t: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, sign: np.ndarray | None = None
+    ) -> np.ndarray:
         """ddq = M^-1 (tau - tau_d(t) - Fr(dq) - C dq - G) of the true robot, rad/s^2."""
-        return self.true_model.forward_dynamics(q, dq, tau - self.disturbance(t) - self.friction(dq))
+        return self.true_model.forward_dynamics(q, dq, tau - self.disturbance(t) - self.friction(dq, sign))
 
     def ee_position(self) -> np.ndarray:
         """End-effector position of the current state, m."""
@@ -156,25 +164,53 @@ class ManipulatorPlant:
                 ddq = self.acceleration(ts, q, dq, tau)
                 q, dq = q + dt * dq, dq + dt * ddq
             else:
-                q, dq = self._rk4(ts, dt, q, dq, tau)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
-            raise NonFiniteError("plant state (q, dq)", t + h, np.concatenate([q, dq]).tolist())
-        if np.any(np.abs(dq) > self._p.max_speed):
+                q, dq = self._rk4_piecewise(ts, dt, q, dq, tau)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))) or np.any(np.abs(dq) > self._p.max_speed):
             raise NonFiniteError(
-                f"plant state diverged: |dq| > max_joint_speed = {self._p.max_speed:g} rad/s; dq",
+                "plant state diverged (non-finite, or |dq| above max_joint_speed ="
+                f" {self._p.max_speed:g} rad/s) in this step; (q, dq)",
                 t + h,
-                dq.tolist(),
+                np.concatenate([q, dq]).tolist(),
             )
         self.q, self.dq, self.t = q, dq, t + h
 
-    def _rk4(self, t, dt, q, dq, tau):
-        a1 = self.acceleration(t, q, dq, tau)
+    def _rk4_piecewise(self, t, dt, q, dq, tau):
+        """One RK4 substep that resolves a joint-velocity reversal of the Coulomb term.
+
+        The friction branch sgn(dq) is held over the substep, so each RK4 step
+        integrates a smooth field; if a joint speed changes sign, the reversal
+        is located by bisection, the step is split there and the rest
+        continues on the new branch (at most a few times per substep).
+        """
+        remaining = dt
+        for _ in range(_MAX_REVERSALS_PER_SUBSTEP):
+            sign = np.sign(dq)
+            q_new, dq_new = self._rk4(t, remaining, q, dq, tau, sign)
+            crossed = (np.sign(dq_new) != sign) & (sign != 0.0)
+            if not np.any(crossed):
+                return q_new, dq_new
+            lo, hi = 0.0, remaining
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                _, dq_mid = self._rk4(t, mid, q, dq, tau, sign)
+                if np.any((np.sign(dq_mid) != sign) & (sign != 0.0)):
+                    hi = mid
+                else:
+                    lo = mid
+            q, dq = self._rk4(t, hi, q, dq, tau, sign)
+            t, remaining = t + hi, remaining - hi
+            if remaining <= 0.0:
+                return q, dq
+        return self._rk4(t, remaining, q, dq, tau, np.sign(dq))
+
+    def _rk4(self, t, dt, q, dq, tau, sign):
+        a1 = self.acceleration(t, q, dq, tau, sign)
         q2, dq2 = q + 0.5 * dt * dq, dq + 0.5 * dt * a1
-        a2 = self.acceleration(t + 0.5 * dt, q2, dq2, tau)
+        a2 = self.acceleration(t + 0.5 * dt, q2, dq2, tau, sign)
         q3, dq3 = q + 0.5 * dt * dq2, dq + 0.5 * dt * a2
-        a3 = self.acceleration(t + 0.5 * dt, q3, dq3, tau)
+        a3 = self.acceleration(t + 0.5 * dt, q3, dq3, tau, sign)
         q4, dq4 = q + dt * dq3, dq + dt * a3
-        a4 = self.acceleration(t + dt, q4, dq4, tau)
+        a4 = self.acceleration(t + dt, q4, dq4, tau, sign)
         q_new = q + dt / 6.0 * (dq + 2.0 * dq2 + 2.0 * dq3 + dq4)
         dq_new = dq + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         return q_new, dq_new

@@ -1,4 +1,13 @@
-"""Base class of the package's pythonfmu slaves: vector variables, units, errors."""
+"""Base class of the package's pythonfmu slaves: vector variables, units, errors.
+
+Errors never propagate into pythonfmu: pythonfmu 0.7 turns any Python
+exception into fmi2Fatal and frees the Python instance, after which a host's
+fmi2Terminate/fmi2FreeInstance dereferences a null object and crashes the
+process. So a failure (a bad start value at initialisation, a NaN input, a
+prescribed-performance violation) is logged as one line with fmi2Error
+status and doStep returns fmi2Discard; every later doStep is refused with the
+same message, and the instance can still be terminated and freed.
+"""
 
 from __future__ import annotations
 
@@ -40,6 +49,7 @@ class VectorSlave(Fmi2Slave):
         self.robot_description = ROBOT_RESOURCE
         self.ready = False
         self.failed = False
+        self.failure = ""
 
     # --- variable registration -------------------------------------------------
     def _register(self, var, unit: str | None) -> None:
@@ -148,31 +158,35 @@ class VectorSlave(Fmi2Slave):
     def exit_initialization_mode(self) -> None:
         try:
             self.setup()
-        except PpcCosimError as exc:
-            self.failed = True
-            self.error(f"{self.instance_name}: {exc}")
-            raise _LoggedError(str(exc)) from None
+        except Exception as exc:  # noqa: BLE001 - must not reach pythonfmu, see module notes
+            self._fail(exc)
+            return
         self.ready = True
+        self.failed = False
+        self.failure = ""
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self.ready:
-            self.error(
-                f"{self.instance_name}: doStep called before initialisation completed"
-                if not self.failed
-                else f"{self.instance_name}: doStep after a failure; reset or free the instance"
-            )
+            if self.failed:
+                self.error(f"{self.instance_name}: cannot step after a failure: {self.failure}")
+            else:
+                self.error(f"{self.instance_name}: doStep called before initialisation completed")
             return False
         try:
-            return self.advance(current_time, step_size)
-        except PpcCosimError as exc:
-            self.failed = True
-            self.ready = False
-            self.error(f"{self.instance_name}: {exc}")
-            raise _LoggedError(str(exc)) from None
+            return bool(self.advance(current_time, step_size))
+        except Exception as exc:  # noqa: BLE001 - must not reach pythonfmu, see module notes
+            self._fail(exc)
+            return False
 
-
-class _LoggedError(Exception):
-    """Raised after the message was logged, so pythonfmu returns fmi2Error."""
+    def _fail(self, exc: Exception) -> None:
+        """Log a failure as one fmi2Error line; the instance stays valid for terminate/free."""
+        self.ready = False
+        self.failed = True
+        if isinstance(exc, PpcCosimError):
+            self.failure = str(exc)
+        else:
+            self.failure = f"internal error {type(exc).__name__}: {exc}"
+        self.error(f"{self.instance_name}: {self.failure}")
 
 
 def as_array(values) -> np.ndarray:

@@ -1,0 +1,87 @@
+"""Tests of ppc_cosim.reference: paper eq. 33, elbow-up IK and analytic joint derivatives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ppc_cosim.errors import PpcCosimError, RobotDescriptionError
+from ppc_cosim.paper import PSI0, paper_initial_state
+from ppc_cosim.reference import CartesianPath, ReferenceTrajectory
+
+
+@pytest.fixture(scope="module")
+def trajectory(robot) -> ReferenceTrajectory:
+    """The paper's reference for the paper's robot."""
+    return ReferenceTrajectory(robot)
+
+
+def test_path_is_equation_33():
+    """The default path is x = 0.85 - 0.01 t, y = 0.2 + 0.2 sin(0.5 t), z = 0.7 + 0.2 cos(0.5 t)."""
+    path = CartesianPath()
+    t = 3.7
+    np.testing.assert_allclose(
+        path.position(t), [0.85 - 0.01 * t, 0.2 + 0.2 * np.sin(0.5 * t), 0.7 + 0.2 * np.cos(0.5 * t)]
+    )
+
+
+def test_ik_round_trip_and_elbow_up(trajectory, robot):
+    """FK(IK(p)) = p to 1e-14 m along the whole task, and q3 < 0 (elbow up)."""
+    for t in np.linspace(0.0, 20.0, 401):
+        p = trajectory.path.position(t)
+        q = trajectory.inverse_kinematics(p)
+        assert q[2] < 0.0
+        np.testing.assert_allclose(robot.ee_position(q), p, atol=1e-14, rtol=0)
+
+
+def test_ik_inverts_fk_on_the_elbow_up_branch(trajectory, robot):
+    """IK(FK(q)) = q for random elbow-up configurations reaching in front of the base axis."""
+    rng = np.random.default_rng(6)
+    checked = 0
+    while checked < 100:
+        q = np.array([rng.uniform(-3, 3), rng.uniform(-1.2, 1.2), rng.uniform(-2.8, -0.2)])
+        if 0.7 * np.cos(q[1]) + 0.6 * np.cos(q[1] + q[2]) <= 0.05:
+            continue  # behind the base axis: the same point has a front-facing solution with q1 + pi
+        checked += 1
+        np.testing.assert_allclose(trajectory.inverse_kinematics(robot.ee_position(q)), q, atol=1e-12)
+
+
+def five_point_derivative(f, t: float, h: float) -> np.ndarray:
+    """Fourth-order central difference of f at t."""
+    return (-f(t + 2 * h) + 8 * f(t + h) - 8 * f(t - h) + f(t - 2 * h)) / (12 * h)
+
+
+def test_joint_velocity_and_acceleration_match_finite_differences(trajectory):
+    """dq_ref and ddq_ref (from J and dJ) equal 4th-order differences of q_ref and dq_ref."""
+    for t in (0.0, 2.3, 7.1, 13.9, 19.5):
+        dq_fd = five_point_derivative(lambda s: trajectory.sample(s).q, t, 1e-3)
+        ddq_fd = five_point_derivative(lambda s: trajectory.sample(s).dq, t, 1e-3)
+        sample = trajectory.sample(t)
+        np.testing.assert_allclose(sample.dq, dq_fd, atol=1e-11)
+        np.testing.assert_allclose(sample.ddq, ddq_fd, atol=1e-10)
+
+
+def test_ee_reference_is_the_path(trajectory):
+    """ee_ref of a sample is the Cartesian path position."""
+    np.testing.assert_array_equal(trajectory.sample(4.0).ee, trajectory.path.position(4.0))
+
+
+def test_paper_initial_state(robot, trajectory):
+    """The paper's start is q_ref(0) + 0.8 psi0 = q_ref(0) + [0.272, 0.12, 0.24] with dq = dq_ref(0)."""
+    q0, dq0 = paper_initial_state(robot)
+    sample = trajectory.sample(0.0)
+    np.testing.assert_allclose(q0 - sample.q, [0.272, 0.12, 0.24], atol=1e-15)
+    np.testing.assert_allclose(q0 - sample.q, 0.8 * np.asarray(PSI0), atol=1e-15)
+    np.testing.assert_array_equal(dq0, sample.dq)
+
+
+def test_unreachable_point_is_a_clear_error(trajectory):
+    """A position beyond the arm's reach raises a one-line error naming the reach."""
+    with pytest.raises(PpcCosimError, match="out of the arm's reach"):
+        trajectory.inverse_kinematics(np.array([2.0, 0.0, 0.25]))
+
+
+def test_other_arms_are_refused_by_the_cartesian_reference(robot6):
+    """The closed-form IK refuses an arm that is not a 3-joint yaw-pitch-pitch arm, saying why."""
+    with pytest.raises(RobotDescriptionError, match="6 joints"):
+        ReferenceTrajectory(robot6)
