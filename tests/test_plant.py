@@ -175,7 +175,7 @@ def test_bad_vectors_name_the_field(robot):
     """A friction vector of the wrong length or a negative coefficient is rejected by name."""
     with pytest.raises(ParameterError, match="coulomb"):
         ManipulatorPlant(robot, PlantParameters(coulomb=(0.1, 0.1)))
-    with pytest.raises(ParameterError, match="viscous.*>= 0"):
+    with pytest.raises(ParameterError, match=r"viscous.*>= 0"):
         ManipulatorPlant(robot, PlantParameters(viscous=-1.0))
 
 

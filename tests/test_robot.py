@@ -109,7 +109,7 @@ def test_missing_or_bad_urdf_is_a_clear_error(tmp_path):
         RobotModel.from_urdf(tmp_path / "nope.urdf")
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='a'/><joint/></robot>")
-    with pytest.raises(RobotDescriptionError, match="bad.urdf"):
+    with pytest.raises(RobotDescriptionError, match=r"bad\.urdf"):
         RobotModel.from_urdf(bad)
 
 

@@ -137,7 +137,7 @@ def test_fmus_carry_the_robot_description(built_fmus):
 
 
 def test_a_diverging_plant_fmu_fails_cleanly(built_fmus, capfd):
-    """A torque that makes the state diverge gives fmi2Discard with a one-line error; terminate/free still work."""
+    """A diverging state gives fmi2Discard with a one-line error; terminate and free still work."""
     from fmpy.fmi1 import FMICallException
 
     plant_fmu = Instance(built_fmus["Manipulator"], "plant")

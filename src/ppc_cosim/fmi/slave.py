@@ -158,7 +158,7 @@ class VectorSlave(Fmi2Slave):
     def exit_initialization_mode(self) -> None:
         try:
             self.setup()
-        except Exception as exc:  # noqa: BLE001 - must not reach pythonfmu, see module notes
+        except Exception as exc:  # must not reach pythonfmu (module notes)
             self._fail(exc)
             return
         self.ready = True
@@ -174,7 +174,7 @@ class VectorSlave(Fmi2Slave):
             return False
         try:
             return bool(self.advance(current_time, step_size))
-        except Exception as exc:  # noqa: BLE001 - must not reach pythonfmu, see module notes
+        except Exception as exc:  # must not reach pythonfmu (module notes)
             self._fail(exc)
             return False
 
