@@ -1,6 +1,7 @@
 """FMU adapter of the uncertain manipulator: ``Manipulator`` (FMI 2.0 co-simulation).
 
-Inputs tau[i] (N m); outputs q[i] (rad), dq[i] (rad/s), ee[1..3] (m).
+Inputs tau[i] (N m); outputs q[i] (rad), dq[i] (rad/s) as measured (with the
+optional sensor noise), ee[1..3] (m), the true end-effector position.
 The model is :class:`ppc_cosim.plant.ManipulatorPlant`; see FMU-INTERFACE.md.
 """
 
@@ -47,6 +48,9 @@ class Manipulator(VectorSlave):
         self.integrator = "rk4"
         self.substeps = DEFAULT_RK4_SUBSTEPS
         self.max_joint_speed = 1.0e3
+        self.noise_q_std = np.zeros(n)
+        self.noise_dq_std = np.zeros(n)
+        self.noise_seed = 0
         self.plant: ManipulatorPlant | None = None
 
         self.vector("tau", "input", "N.m", "Joint torque, held over the step")
@@ -84,21 +88,25 @@ class Manipulator(VectorSlave):
             integrator=self.integrator,
             substeps=self.substeps,
             max_joint_speed=self.max_joint_speed,
+            noise_q_std=tuple(self.noise_q_std),
+            noise_dq_std=tuple(self.noise_dq_std),
+            noise_seed=int(self.noise_seed),
         )
         self.plant = ManipulatorPlant(robot, params, q0=self.q0, dq0=self.dq0)
         self._publish()
 
     def _publish(self) -> None:
         plant = self.plant
-        self.q, self.dq = plant.q, plant.dq
+        self.q, self.dq = plant.measure()
         self.ee = plant.ee_position()
 
     def model_state(self) -> dict:
-        return self.plant.get_state()
+        return {"plant": self.plant.get_state(), "q": self.q.tolist(), "dq": self.dq.tolist()}
 
     def restore_model_state(self, state: dict) -> None:
-        self.plant.set_state(state)
-        self._publish()
+        self.plant.set_state(state["plant"])
+        self.q, self.dq = np.array(state["q"]), np.array(state["dq"])
+        self.ee = self.plant.ee_position()
 
     def advance(self, t: float, h: float) -> bool:
         self.plant.step(t, h, self.tau)

@@ -200,3 +200,30 @@ def test_rk4_resolves_coulomb_velocity_reversals(robot):
     fine, _ = run(16)
     assert reversals >= 3, "the check needs velocity reversals"
     np.testing.assert_allclose(coarse, fine, atol=1e-10, rtol=0)
+
+
+def test_sensor_noise_is_gaussian_seeded_and_off_by_default(robot):
+    """measure() adds N(0, std^2) noise per joint, reproducible from the seed, exact when std = 0."""
+    quiet = ManipulatorPlant(robot)
+    q, dq = quiet.measure()
+    np.testing.assert_array_equal(q, quiet.q)
+    np.testing.assert_array_equal(dq, quiet.dq)
+    params = PlantParameters(noise_q_std=(1e-3, 2e-3, 0.0), noise_dq_std=0.01, noise_seed=7)
+    noisy = ManipulatorPlant(robot, params)
+    samples = np.array([noisy.measure()[0] - noisy.q for _ in range(4000)])
+    np.testing.assert_allclose(samples.std(axis=0), [1e-3, 2e-3, 0.0], rtol=0.05, atol=1e-15)
+    assert np.all(np.abs(samples.mean(axis=0)) < 1e-4)
+    again = ManipulatorPlant(robot, params)
+    np.testing.assert_array_equal(again.measure()[0] - again.q, samples[0])
+    saved = noisy.get_state()
+    first = noisy.measure()
+    noisy.set_state(saved)
+    np.testing.assert_array_equal(noisy.measure()[0], first[0])
+
+
+def test_noise_parameters_are_validated(robot):
+    """A negative noise level or seed is rejected by name."""
+    with pytest.raises(ParameterError, match="noise_seed"):
+        PlantParameters(noise_seed=-1)
+    with pytest.raises(ParameterError, match="noise_q_std"):
+        ManipulatorPlant(robot, PlantParameters(noise_q_std=-1.0))

@@ -50,6 +50,9 @@ class PlantParameters:
     integrator: Literal["rk4", "euler"] = "rk4"
     substeps: int = DEFAULT_RK4_SUBSTEPS
     max_joint_speed: float = 1.0e3
+    noise_q_std: float | tuple[float, ...] = 0.0
+    noise_dq_std: float | tuple[float, ...] = 0.0
+    noise_seed: int = 0
 
     def __post_init__(self) -> None:
         mismatch = finite("mismatch", self.mismatch)
@@ -60,6 +63,10 @@ class PlantParameters:
             raise ParameterError("integrator", self.integrator, f"one of {', '.join(INTEGRATORS)}")
         positive_int("substeps", self.substeps)
         positive("max_joint_speed", self.max_joint_speed)
+        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, int | np.integer):
+            raise ParameterError("noise_seed", self.noise_seed, "an integer >= 0")
+        if self.noise_seed < 0:
+            raise ParameterError("noise_seed", self.noise_seed, "an integer >= 0")
 
     @property
     def inertia_scale(self) -> float:
@@ -76,6 +83,9 @@ class _Resolved:
     substeps: int
     max_speed: float
     euler: bool
+    noise_q: np.ndarray
+    noise_dq: np.ndarray
+    noisy: bool
 
 
 class ManipulatorPlant:
@@ -108,6 +118,9 @@ class ManipulatorPlant:
             substeps=int(params.substeps),
             max_speed=float(params.max_joint_speed),
             euler=params.integrator == "euler",
+            noise_q=vector("noise_q_std", params.noise_q_std, n, minimum=0.0),
+            noise_dq=vector("noise_dq_std", params.noise_dq_std, n, minimum=0.0),
+            noisy=bool(np.any(params.noise_q_std) or np.any(params.noise_dq_std)),
         )
         self.t0 = float(t0)
         self.q0 = np.array(vector("q0", np.zeros(n) if q0 is None else q0, n))
@@ -120,10 +133,25 @@ class ManipulatorPlant:
         return self.nominal.n
 
     def reset(self) -> None:
-        """Back to the initial state (q0, dq0) at t0."""
+        """Back to the initial state (q0, dq0) at t0, and the noise generator to its seed."""
         self.t = self.t0
         self.q = self.q0.copy()
         self.dq = self.dq0.copy()
+        self._rng = np.random.Generator(np.random.PCG64(int(self.params.noise_seed)))
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sensors' (q, dq): the state plus N(0, noise_q_std^2), N(0, noise_dq_std^2) noise.
+
+        Each call draws new noise (call it once per sample); with zero noise the
+        state is returned exactly and no random number is drawn.
+        """
+        if not self._p.noisy:
+            return self.q.copy(), self.dq.copy()
+        n = self.n
+        return (
+            self.q + self._p.noise_q * self._rng.standard_normal(n),
+            self.dq + self._p.noise_dq * self._rng.standard_normal(n),
+        )
 
     def disturbance(self, t: float) -> np.ndarray:
         """tau_d(t) = A sin(w t), N m (Table 2)."""
@@ -217,10 +245,16 @@ class ManipulatorPlant:
 
     def get_state(self) -> dict:
         """The full internal state, JSON-serialisable (for FMU get/set state)."""
-        return {"t": self.t, "q": self.q.tolist(), "dq": self.dq.tolist()}
+        return {
+            "t": self.t,
+            "q": self.q.tolist(),
+            "dq": self.dq.tolist(),
+            "rng": self._rng.bit_generator.state,
+        }
 
     def set_state(self, state: dict) -> None:
         """Restore a state from :meth:`get_state`."""
         self.t = float(state["t"])
         self.q = np.array(state["q"], dtype=float)
         self.dq = np.array(state["dq"], dtype=float)
+        self._rng.bit_generator.state = state["rng"]
