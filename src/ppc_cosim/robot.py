@@ -42,7 +42,7 @@ class RobotModel:
         self.source = source
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
-        self._zeros = np.zeros(model.nv)
+        self._lower = np.tril_indices(model.nv, -1)
 
     @classmethod
     def from_urdf(cls, path: str | Path = PAPER_URDF, ee_frame: str = "ee") -> RobotModel:
@@ -86,9 +86,9 @@ class RobotModel:
     # --- dynamics: M(q) ddq + C(q, dq) dq + G(q) = tau (paper eq. 9 without Fr, tau_d)
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia M(q), symmetric, kg m^2."""
-        pin.crba(self.model, self.data, q)
-        upper = self.data.M
-        return np.triu(upper) + np.triu(upper, 1).T
+        mass = pin.crba(self.model, self.data, q).copy()  # crba fills the upper triangle only
+        mass[self._lower] = mass.T[self._lower]
+        return mass
 
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq) dq + G(q), N m."""
