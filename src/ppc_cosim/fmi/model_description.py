@@ -11,12 +11,14 @@ from __future__ import annotations
 
 from xml.etree.ElementTree import Element, SubElement
 
-__all__ = ["complete_model_description", "BASE_UNITS"]
+__all__ = ["complete_model_description", "check_model_description", "BASE_UNITS"]
 
-BASE_UNITS: dict[str, dict[str, int]] = {
+BASE_UNITS: dict[str, dict[str, int] | None] = {
     "1": {},
     "s": {"s": 1},
     "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+    "1/s3": {"s": -3},
     "rad": {"rad": 1},
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},
@@ -24,8 +26,14 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "m/s": {"m": 1, "s": -1},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    # Gains whose unit has a fractional or parameter-dependent exponent: FMI 2.0 BaseUnit
+    # exponents are integers, so these are declared by name only (a Unit without BaseUnit).
+    "1/s1.5": None,
+    "1/s4.5": None,
+    "rad^(1-kappa11)/s": None,
+    "rad^(1-kappa22)/s": None,
 }
-"""SI decomposition of every unit the FMUs use (FMI 2.0 BaseUnit exponents)."""
+"""SI decomposition of every unit the FMUs use (FMI 2.0 BaseUnit exponents; None: no BaseUnit)."""
 
 
 def complete_model_description(root: Element, units: dict[str, str]) -> Element:
@@ -48,7 +56,8 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
         definitions = Element("UnitDefinitions")
         for unit in used:
             unit_node = SubElement(definitions, "Unit", {"name": unit})
-            SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
+            if BASE_UNITS[unit] is not None:
+                SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
         position = 1 if root[0].tag in ("CoSimulation", "ModelExchange") else 0
         root.insert(position, definitions)
 
@@ -70,3 +79,40 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
         for scalar in calculated:
             SubElement(node, "Unknown", {"index": str(indices[scalar.get("name")])})
     return root
+
+
+def check_model_description(root: Element) -> list[str]:
+    """The project's own checks beyond fmpy's validation, one message per problem.
+
+    Every variable has a description; every Real has a ``unit`` declared in
+    ``UnitDefinitions``; ``ModelStructure`` has ``InitialUnknowns`` (and
+    ``Outputs``) when the model has outputs.
+    """
+    problems: list[str] = []
+    if not (root.get("description") or "").strip():
+        problems.append("the model has no description")
+    declared = {unit.get("name") for unit in root.iterfind("UnitDefinitions/Unit")}
+    variables = root.find("ModelVariables")
+    scalars = [] if variables is None else list(variables.iterfind("ScalarVariable"))
+    if not scalars:
+        problems.append("the model has no ScalarVariable")
+    for scalar in scalars:
+        name = scalar.get("name")
+        if not (scalar.get("description") or "").strip():
+            problems.append(f"variable {name} has no description")
+        real = scalar.find("Real")
+        if real is None:
+            continue
+        unit = real.get("unit")
+        if not unit:
+            problems.append(f"Real variable {name} has no unit")
+        elif unit not in declared:
+            problems.append(f"unit {unit!r} of {name} is not declared in UnitDefinitions")
+    has_outputs = any(s.get("causality") == "output" for s in scalars)
+    structure = root.find("ModelStructure")
+    if has_outputs:
+        if structure is None or structure.find("Outputs") is None:
+            problems.append("ModelStructure has no Outputs although the model has outputs")
+        if structure is None or structure.find("InitialUnknowns") is None:
+            problems.append("ModelStructure has no InitialUnknowns although the model has outputs")
+    return problems
