@@ -1,0 +1,235 @@
+"""Tests of the proposed controller (paper eqs. 11-28) as plain Python."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from ppc_cosim import metrics
+from ppc_cosim.errors import ParameterError, PrescribedPerformanceError
+from ppc_cosim.laws import GainConditionWarning, PpcStsmc, PpcStsmcParameters, sig
+from ppc_cosim.paper import PSI0
+from ppc_cosim.plant import PlantParameters
+
+NOMINAL_PLANT = PlantParameters(
+    mismatch=0.0, coulomb=0.0, viscous=0.0, disturbance_amplitude=0.0, integrator="euler", substeps=1
+)
+PAPER_PLANT = PlantParameters(integrator="euler", substeps=1)
+
+
+def error_trajectory(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A smooth joint error e(t) inside the envelope near t = 0.5 s, with de/dt and d2e/dt2."""
+    e = np.array([0.05 * math.sin(2.0 * t) + 0.03, -0.04 * math.cos(3.0 * t), 0.02 * t**2 - 0.01])
+    de = np.array([0.1 * math.cos(2.0 * t), 0.12 * math.sin(3.0 * t), 0.04 * t])
+    dde = np.array([-0.2 * math.sin(2.0 * t), 0.36 * math.cos(3.0 * t), 0.04])
+    return e, de, dde
+
+
+@pytest.fixture
+def law(make_law) -> PpcStsmc:
+    """The proposed law with the paper's gains."""
+    return make_law("PPC_STSMC")
+
+
+def central_difference(function, t: float, step: float = 1e-6) -> np.ndarray:
+    """(f(t + step) - f(t - step)) / (2 step)."""
+    return (function(t + step) - function(t - step)) / (2.0 * step)
+
+
+def test_defaults_are_the_papers_table_3_and_model_spec():
+    """The defaults are those of Table 3 and PAPER-MODEL.md section 4."""
+    p = PpcStsmcParameters()
+    assert p.psi0 == (0.34, 0.15, 0.30) and p.psi_inf == 0.001
+    assert (p.dl, p.du, p.mu) == (1.0, 1.0, 1.5)
+    assert (p.rho1, p.rho0) == (50.0, 10.0)
+    assert (p.eps_phi, p.a10, p.a20, p.a30, p.a40) == (3.0, 2.0, 6.0, 10.0, 100.0)
+    assert (p.phi0, p.delta_w) == (1.0, 0.001)
+
+
+def test_transformed_error_derivatives_match_finite_differences(law):
+    """dpsi, ddpsi, s2 = ds1/dt, dxi/dt, theta2 = dtheta1/dt - dde and ds2/dt (eq. 19) match differences."""
+    t = 0.5
+
+    def perf(time):
+        e, de, _ = error_trajectory(time)
+        return law.performance(time, e, de)
+
+    _, _, dde = error_trajectory(t)
+    now = perf(t)
+    assert np.all(np.abs(now.eps) < 1.0)
+
+    def derivative(name):
+        return central_difference(lambda time: getattr(perf(time), name), t)
+
+    np.testing.assert_allclose(derivative("psi"), now.dpsi, rtol=1e-7)
+    np.testing.assert_allclose(derivative("dpsi"), now.ddpsi, rtol=1e-7)
+    np.testing.assert_allclose(derivative("s1"), now.s2, rtol=1e-7)
+    np.testing.assert_allclose(derivative("xi"), now.dxi, rtol=1e-7)
+    np.testing.assert_allclose(derivative("theta1") - dde, now.theta2, rtol=1e-6, atol=1e-9)
+    eq19 = now.dxi * now.theta1 + now.xi * (dde + now.theta2)
+    np.testing.assert_allclose(derivative("s2"), eq19, rtol=1e-7)
+
+
+def test_performance_function_and_transformation_of_eqs_12_and_17(law):
+    """psi(0) = psi0, psi -> psi_inf, and s1 inverts sigma(s1) of eq. 16: eps = tanh(s1) for dl = du = 1."""
+    zero = np.zeros(3)
+    start = law.performance(0.0, zero, zero)
+    np.testing.assert_allclose(start.psi, PSI0)
+    late = law.performance(50.0, zero, zero)
+    np.testing.assert_allclose(late.psi, 0.001, rtol=1e-12)
+    e = np.array([0.2, -0.1, 0.05])
+    sample = law.performance(0.0, e, zero)
+    np.testing.assert_allclose(np.tanh(sample.s1), e / np.asarray(PSI0), rtol=1e-12)
+
+
+def test_torque_is_eq_26_term_by_term(law, robot, reference, closed_loop):
+    """After 300 ms on the uncertain plant, tau equals -M^ xi^-1 (u_eq + u_r) built from C^ and G^."""
+    closed_loop(law, 0.3, PAPER_PLANT)
+    t = 0.3
+    sample = reference.sample(t)
+    q = sample.q + np.array([0.01, -0.004, 0.006])
+    dq = sample.dq + np.array([-0.02, 0.01, 0.03])
+    tau = law.compute(t, q, dq, sample.q, sample.dq, sample.ddq).tau
+
+    p = law.params
+    e, de = q - sample.q, dq - sample.dq
+    perf = law.performance(t - law.t0, e, de)
+    S = perf.s2 - law.s2_0 + law.surface_integral
+    phi = law.phi
+    u_r = p.a10 * np.sqrt(phi) * sig(S, 0.5) + p.a20 * phi * S + law.reaching_integral
+    mass = robot.mass_matrix(q)
+    A = -np.linalg.solve(mass, robot.coriolis_matrix(q, dq) @ dq + robot.gravity(q))
+    surface_term = sig(p.rho1 * (sig(perf.s2, 1.5) + p.rho0 * perf.s1), 1.0 / 3.0)
+    u_eq = perf.dxi * perf.theta1 + surface_term + perf.xi * (A - sample.ddq + perf.theta2)
+    expected = -mass @ ((u_eq + u_r) / perf.xi)
+    assert np.all(np.abs(S) > 0.0)
+    np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9)
+
+
+def test_s2_at_the_first_sample_makes_S_start_at_zero(law, reference, paper_start):
+    """S(0) = 0 although s2(0) != 0, and the surface integral grows by h times the eq. 22 integrand."""
+    q0, dq0 = paper_start
+    sample = reference.sample(0.0)
+    first = law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    perf = law.performance(0.0, q0 - sample.q, dq0 - sample.dq)
+    assert np.all(np.abs(perf.s2) > 1.0)
+    np.testing.assert_array_equal(first.S, np.zeros(3))
+    law.advance(1e-3)
+    np.testing.assert_array_equal(law.s2_0, perf.s2)
+    np.testing.assert_allclose(law.surface_integral, 1e-3 * law.surface_rate(perf.s1, perf.s2))
+    np.testing.assert_array_equal(law.reaching_integral, np.zeros(3))
+
+
+def test_phi_adapts_only_outside_the_dead_zone(law, reference, paper_start):
+    """dphi/dt = eps_phi where |S| >= delta_w and 0 elsewhere (eq. 6), joint by joint."""
+    q0, dq0 = paper_start
+    sample = reference.sample(0.0)
+    law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    law.advance(1e-3)
+    state = law.get_state()
+    state["surface_integral"] = [0.0, 0.5, -0.5]  # S = s2 - s2(0) + integral: large on joints 2, 3
+    state["phi"] = [1.0, 1.0, 1.0]
+    law.set_state(state)
+    output = law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    assert abs(output.S[0]) < law.params.delta_w <= min(abs(output.S[1]), abs(output.S[2]))
+    law.advance(0.01)
+    np.testing.assert_allclose(law.phi, [1.0, 1.0 + 0.01 * 3.0, 1.0 + 0.01 * 3.0])
+
+
+def test_nominal_robot_stays_in_the_envelope_and_converges(law, closed_loop):
+    """On the nominal robot (Euler 1 ms) errors stay inside -psi < e < psi and are below 1e-5 rad by 4 s."""
+    record = closed_loop(law, 6.0, NOMINAL_PLANT)
+    error = record.q - record.q_ref
+    psi = metrics.performance_bound(record.t, PSI0, (0.001,) * 3, 1.5)
+    count, worst = metrics.envelope_violations(error, psi)
+    assert count == 0 and worst > 0.0
+    assert metrics.convergence_time(record.t, error, [1e-5] * 3) < 4.0
+    assert np.all(metrics.max_abs_after(record.t, error / psi, 4.0) < 0.01)
+
+
+def test_initial_error_outside_the_envelope_is_a_clear_error(law, reference):
+    """e(0) = 1.2 psi0 on joint 2 raises a ParameterError naming psi0[2] at the first sample."""
+    sample = reference.sample(0.0)
+    q0 = sample.q + np.array([0.0, 1.2 * PSI0[1], 0.0])
+    with pytest.raises(ParameterError, match="cannot hold from the start") as info:
+        law.compute(0.0, q0, sample.dq, sample.q, sample.dq, sample.ddq)
+    assert info.value.field == "psi0[2]"
+    assert not law.started
+
+
+def test_envelope_violation_during_a_run_names_joint_time_and_bound(law, reference, paper_start):
+    """Once started, e/psi >= 1 raises PrescribedPerformanceError (joint, t, bound); inside, tau is finite."""
+    q0, dq0 = paper_start
+    sample = reference.sample(0.0)
+    law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    law.advance(1e-3)
+    later = reference.sample(0.2)
+    psi = law.performance(0.2, np.zeros(3), np.zeros(3)).psi
+    q = later.q + np.array([0.5, 0.5, 1.0]) * psi
+    with pytest.raises(PrescribedPerformanceError, match="joint 3") as info:
+        law.compute(0.2, q, later.dq, later.q, later.dq, later.ddq)
+    assert info.value.joint == 3 and info.value.time == 0.2 and info.value.bound == 1.0
+    q = later.q + np.array([0.5, 0.5, 1.0 - 1e-12]) * psi
+    output = law.compute(0.2, q, later.dq, later.q, later.dq, later.ddq)
+    assert np.all(np.isfinite(output.tau))
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "expected"),
+    [
+        ({"psi0": (0.001, 0.15, 0.3)}, "psi0", "> psi_inf"),
+        ({"psi_inf": 0.0}, "psi_inf", "> 0"),
+        ({"psi_inf": -0.001}, "psi_inf", "> 0"),
+        ({"mu": 0.0}, "mu", "> 0"),
+        ({"dl": 0.0}, "dl", "> 0"),
+        ({"du": -1.0}, "du", "> 0"),
+        ({"rho1": 0.0}, "rho1", "> 0"),
+        ({"rho0": float("nan")}, "rho0", "finite"),
+        ({"a10": 0.0}, "a10", "> 0"),
+        ({"a20": -6.0}, "a20", "> 0"),
+        ({"a30": 0.0}, "a30", "> 0"),
+        ({"a40": 0.0}, "a40", "> 0"),
+        ({"phi0": 0.0}, "phi0", "> 0"),
+        ({"delta_w": 0.0}, "delta_w", "> 0"),
+        ({"eps_phi": -3.0}, "eps_phi", ">= 0"),
+        ({"phi_max": 0.5}, "phi_max", ">= phi0"),
+    ],
+)
+def test_parameter_validation_names_field_value_and_range(changes, field, expected):
+    """A gain out of its range raises ParameterError naming the field, the value and the allowed range."""
+    with pytest.raises(ParameterError) as info:
+        PpcStsmcParameters(**changes)
+    assert info.value.field == field
+    assert expected in str(info.value)
+    assert repr(changes[field])[:6] in str(info.value)
+
+
+def test_paper_gains_violate_lemma_2_and_warn(robot):
+    """The paper's gains give 4 a30 a40 = 4000 < (8 a30 + 9 a10^2) a20^2 = 4176: a warning naming both."""
+    assert PpcStsmcParameters().lemma2() == (4000.0, 4176.0)
+    with pytest.warns(GainConditionWarning, match=r"4000 < .* = 4176"):
+        PpcStsmc(robot)
+
+
+def test_gains_satisfying_lemma_2_do_not_warn(robot):
+    """a40 = 110 gives 4400 >= 4176: no warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        PpcStsmc(robot, PpcStsmcParameters(a40=110.0))
+
+
+def test_phi_max_bounds_the_adaptive_gain(make_law, reference, paper_start):
+    """With phi_max = 1.02 the gain stops at 1.02 however long |S| >= delta_w."""
+    law = make_law("PPC_STSMC", PpcStsmcParameters(phi_max=1.02))
+    q0, dq0 = paper_start
+    sample = reference.sample(0.0)
+    law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    law.advance(1e-3)
+    law.surface_integral = np.array([1.0, 1.0, 1.0])
+    for _ in range(3):
+        law.compute(1e-3, q0, dq0, sample.q, sample.dq, sample.ddq)
+        law.advance(0.005)
+    np.testing.assert_allclose(law.phi, [1.02, 1.02, 1.02])
