@@ -1,0 +1,82 @@
+"""``ppc-cosim paper``: the paper's tracking comparison (Table 4), with the Euler and the RK4 plant.
+
+Runs scenarios/paper.toml (explicit Euler plant at 1 ms, 20 s, the four
+controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
+TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
+(RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
+measured ones. Missing FMUs are built first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+NAME = "paper"
+HELP = "run the paper's comparison (Table 4) with the Euler and the RK4 plant"
+
+SCENARIO_FILES = ("paper.toml", "paper_rk4.toml")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
+    parser.add_argument(
+        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenarios' paths"
+    )
+
+
+def scenarios_dir() -> Path:
+    """The repository's scenarios/ (next to src/ in an editable install), else ./scenarios."""
+    import ppc_cosim
+
+    from ..errors import ScenarioError
+
+    candidates = [Path(ppc_cosim.__file__).resolve().parents[2] / "scenarios", Path.cwd() / "scenarios"]
+    for folder in candidates:
+        if all((folder / name).is_file() for name in SCENARIO_FILES):
+            return folder
+    looked = " and ".join(str(c) for c in candidates)
+    raise ScenarioError(f"cannot find {' and '.join(SCENARIO_FILES)}: looked in {looked}")
+
+
+def draw_figures(results, out_dir: Path, scenario) -> list[Path]:
+    """Figures of the completed runs among ``results`` into ``out_dir``."""
+    from ..figures import make_figures
+    from ..results import read_run_csv
+
+    frames = {r.name: read_run_csv(r.csv) for r in results if r.ok and r.csv is not None}
+    return make_figures(frames, out_dir, scenario.metrics)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..results import format_table4
+    from ..runner import build_missing_fmus, run_plans
+    from ..scenario import load_scenario, plan_runs
+
+    folder = scenarios_dir()
+    scenarios = [load_scenario(folder / name).with_options(fmu_dir=args.fmus) for name in SCENARIO_FILES]
+    build_missing_fmus(scenarios)
+    plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
+    out = Path(args.out)
+    targets = [out, out / "rk4"]
+    tables = []
+    failed = []
+    for scenario, plan, target in zip(scenarios, plans, targets, strict=True):
+        results = run_plans(plan, target, label=scenario.name)
+        figures = draw_figures(results, target / "figures", scenario)
+        print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(figures)} figures in figures/")
+        tables.append(
+            format_table4(
+                [r.summary for r in results],
+                f"Table 4 ({scenario.path.name}: {scenario.description or scenario.name})\n"
+                f"RMS end-effector error over {scenario.metrics.window[0]:g}-{scenario.metrics.window[1]:g} s"
+                " (paper eq. 34), m",
+            )
+        )
+        failed += [r for r in results if not r.ok]
+    print()
+    print("\n\n".join(tables))
+    for r in failed:
+        print(f"ppc-cosim paper: {r.message}", file=sys.stderr)
+    return 1 if failed else 0

@@ -1,0 +1,343 @@
+"""The FMPy co-simulation master: fixed communication step, Gauss-Seidel or Jacobi.
+
+Time comes from an integer step counter, t_k = t0 + k h (no accumulated
+rounding). Value references are resolved and ctypes buffers allocated once;
+each step is a handful of raw FMI calls per instance.
+
+* Gauss-Seidel: for each instance in the scenario's order, set its inputs
+  from the connected outputs as they stand now, doStep it, read its outputs
+  (so the next instance sees them).
+* Jacobi: at each communication point set every instance's inputs from the
+  outputs of that point, then step every instance, then read every output.
+
+Row k of the result holds t_k and the recorded values as they stand when the
+master reaches t_k, before stepping. An fmi2Error, fmi2Fatal or fmi2Discard
+ends the run: the rows up to that point are kept, every FMU is ended as FMI
+2.0 allows (terminated and freed; after an error only freed; after a fatal
+status left alone), and the outcome says which FMU failed and what it logged. See docs/scenarios.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import signal
+import threading
+import time as _time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .fmu_loader import LoadedFMU, LogRecord, open_fmu, status_label
+from .scenario import RunPlan
+
+__all__ = ["CHUNK", "Outcome", "Recorder", "ProgressFn", "simulate"]
+
+CHUNK = 250
+"""Steps between flushes to the recorder, progress reports and interrupt checks."""
+
+_C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+class Recorder(Protocol):
+    """Where the master sends recorded rows (time first, then the columns), chunk by chunk."""
+
+    def write(self, rows: np.ndarray) -> None: ...
+
+
+ProgressFn = Callable[[int, int], None]
+"""progress(steps done, steps in total)."""
+
+
+@dataclass
+class Outcome:
+    """How a run ended: status "ok", "failed" or "interrupted", the rows, and the logs."""
+
+    name: str
+    status: str
+    message: str
+    data: np.ndarray
+    columns: list[str]
+    wall_time: float
+    logs: dict[str, list[LogRecord]] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True if the run reached the stop time."""
+        return self.status == "ok"
+
+
+class _FailureError(Exception):
+    """An FMI call returned error, fatal or discard (internal)."""
+
+    def __init__(
+        self,
+        slot: _Slot | None,
+        call: str,
+        status: int,
+        detail: str = "",
+        t: float | None = None,
+        logged: bool = False,
+    ):
+        self.slot, self.call, self.status, self.detail, self.t = slot, call, status, detail, t
+        self.logged = logged
+        super().__init__(call)
+
+
+class _Slot:
+    """One instance at run time: its FMU, value references and buffers."""
+
+    def __init__(self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int):
+        spec = plan.instances[plan_index]
+        self.loaded = loaded
+        self.name = spec.name
+        self.fmu_name = spec.fmu.name
+        self.c = loaded.component
+        dll = loaded.fmu.dll
+        self.set_real = dll.fmi2SetReal
+        self.get_real = dll.fmi2GetReal
+        self.do_step = dll.fmi2DoStep
+        self.n_in = len(spec.inputs)
+        self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
+        self.in_buf = np.zeros(max(self.n_in, 1))
+        self.in_view = self.in_buf[: self.n_in]
+        self.in_ptr = self.in_buf.ctypes.data_as(_C_DOUBLE_P)
+        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
+        self.n_read = len(spec.reads)
+        self.read_vr = (ctypes.c_uint * max(self.n_read, 1))(*(v.vr for v in spec.reads))
+        self.read_view = values[offset : offset + self.n_read]
+        self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
+        self.mark = 0
+
+    def check(self, call: str, status: int, t: float | None = None, detail: str = "") -> None:
+        """Raise _FailureError for error, fatal or discard (warnings pass: the logger shows them)."""
+        if status > 1:
+            self.loaded.note_status(status)
+            raise _FailureError(self, call, status, detail, t)
+
+    def set_inputs(self, values: np.ndarray, t: float | None = None) -> None:
+        if self.n_in:
+            np.take(values, self.src, out=self.in_view)
+            self.check("fmi2SetReal", self.set_real(self.c, self.in_vr, self.n_in, self.in_ptr), t)
+
+    def read(self, t: float | None = None) -> None:
+        if self.n_read:
+            self.check("fmi2GetReal", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
+
+
+@contextlib.contextmanager
+def _interrupt_flag() -> Iterator[list[bool]]:
+    """A flag set by the first Ctrl-C (the run then stops at the next chunk); a second one raises."""
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag[0]:
+            raise KeyboardInterrupt
+        flag[0] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _set_start_values(slot: _Slot, plan: RunPlan, index: int) -> None:
+    fmu = slot.loaded.fmu
+    setters = {
+        "Real": fmu.setReal,
+        "Integer": fmu.setInteger,
+        "Enumeration": fmu.setInteger,
+        "Boolean": fmu.setBoolean,
+        "String": fmu.setString,
+    }
+    for var, value in plan.instances[index].start_values:
+        try:
+            setters[var.type]([var.vr], [value])
+        except Exception as exc:
+            status = getattr(exc, "status", 3)
+            slot.loaded.note_status(status)
+            raise _FailureError(slot, f"fmi2Set{var.type} of {var.name} = {value!r}", status) from None
+
+
+def _initialise(slots: list[_Slot], plan: RunPlan, values: np.ndarray) -> None:
+    """Instantiated -> setupExperiment, enterInitializationMode, start values, one transfer, exit."""
+    e = plan.experiment
+    for slot in slots:
+        slot.mark = len(slot.loaded.log)
+        fn = slot.loaded.fmu.dll.fmi2SetupExperiment
+        slot.check("fmi2SetupExperiment", fn(slot.c, 0, 0.0, e.start, 1, e.stop))
+    for slot in slots:
+        slot.check("fmi2EnterInitializationMode", slot.loaded.fmu.dll.fmi2EnterInitializationMode(slot.c))
+    for index, slot in enumerate(slots):
+        _set_start_values(slot, plan, index)
+    for slot in slots:  # one transfer, so the inputs are consistent when initialisation ends
+        slot.read()
+    for slot in slots:
+        slot.set_inputs(values)
+    for slot in slots:
+        slot.check("fmi2ExitInitializationMode", slot.loaded.fmu.dll.fmi2ExitInitializationMode(slot.c))
+        _check_logged_errors(slot, "fmi2ExitInitializationMode")
+    for slot in slots:
+        slot.read(e.start)
+    for slot in slots:
+        _check_logged_errors(slot, "initialisation")
+
+
+def _check_logged_errors(slot: _Slot, call: str) -> None:
+    """An FMU that logged an error during initialisation failed, whatever status it returned."""
+    if any(record.status >= 3 for record in slot.loaded.log[slot.mark :]):
+        slot.loaded.note_status(3)
+        raise _FailureError(slot, call, 3, logged=True)
+
+
+def _failure_message(plan: RunPlan, failure: _FailureError) -> str:
+    slot = failure.slot
+    when = f" at t = {failure.t:.6g} s" if failure.t is not None else " during initialisation"
+    if slot is None:
+        return f"run {plan.name}: {failure.call}{when}: {failure.detail}"
+    logged = failure.detail or slot.loaded.error_message(slot.mark)
+    prefix = f"{slot.name}: "
+    if logged.startswith(prefix):
+        logged = logged[len(prefix) :]
+    verb = "logged" if failure.logged else "returned"
+    return (
+        f"run {plan.name}: instance {slot.name} ({slot.fmu_name}): {failure.call}{when} "
+        f"{verb} {status_label(failure.status)}: {logged}"
+    )
+
+
+def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: ProgressFn | None = None) -> Outcome:
+    """Run one co-simulation with FMPy; return how it ended (never raises for an FMU failure).
+
+    Raises FMUFileError if an FMU cannot be loaded (the FMUs opened so far are
+    freed), KeyboardInterrupt on a second Ctrl-C.
+    """
+    e = plan.experiment
+    n_steps = e.steps
+    n_values = sum(len(i.reads) for i in plan.instances)
+    values = np.zeros(max(n_values, 1))
+    rec_idx = np.asarray([index for _, index in plan.columns], dtype=np.intp)
+    data = np.full((n_steps + 1, 1 + len(rec_idx)), np.nan)
+    data[:, 0] = e.start + np.arange(n_steps + 1) * e.step
+    record = data[:, 1:]
+    slots: list[_Slot] = []
+    started = _time.perf_counter()
+    rows = 0
+    flushed = 0
+    status, message = "ok", ""
+
+    def flush(upto: int) -> None:
+        nonlocal flushed
+        if recorder is not None and upto > flushed:
+            recorder.write(data[flushed:upto])
+        flushed = upto
+
+    with _interrupt_flag() as interrupted:
+        try:
+            offset = 0
+            for index, spec in enumerate(plan.instances):
+                loaded = open_fmu(spec.fmu, spec.name)
+                slots.append(_Slot(loaded, index, plan, values, offset))
+                offset += len(spec.reads)
+            ordered = [slots[i] for i in plan.order]
+            _initialise(slots, plan, values)
+            np.take(values, rec_idx, out=record[0])
+            rows = 1
+            step = _jacobi_steps if plan.algorithm == "jacobi" else _gauss_seidel_steps
+            k = 0
+            while k < n_steps:
+                if interrupted[0]:
+                    status, message = "interrupted", f"run {plan.name}: interrupted at t = {e.time(k):.6g} s"
+                    break
+                stop = min(k + CHUNK, n_steps)
+                try:
+                    step(ordered, values, record, rec_idx, e.start, e.step, k, stop)
+                except _StepError as done:
+                    rows = done.k + 1
+                    raise done.failure from None
+                k = stop
+                rows = k + 1
+                flush(rows)
+                if progress is not None:
+                    progress(k, n_steps)
+        except _FailureError as failure:
+            status, message = "failed", _failure_message(plan, failure)
+        finally:
+            flush(rows)
+            for slot in slots:
+                slot.loaded.close()
+    return Outcome(
+        name=plan.name,
+        status=status,
+        message=message,
+        data=data[:rows],
+        columns=plan.column_names,
+        wall_time=_time.perf_counter() - started,
+        logs={slot.name: slot.loaded.log for slot in slots},
+    )
+
+
+class _StepError(Exception):
+    """A failure inside the step loop at step k (rows 0..k are recorded)."""
+
+    def __init__(self, k: int, failure: _FailureError) -> None:
+        self.k, self.failure = k, failure
+        super().__init__(k)
+
+
+def _gauss_seidel_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
+    """Steps k0..k1-1: each instance in order takes its inputs as they stand, steps, publishes."""
+    take = np.take
+    k = k0
+    try:
+        for k in range(k0, k1):
+            t = t0 + k * h
+            for s in ordered:
+                if s.n_in:
+                    take(values, s.src, out=s.in_view)
+                    status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+                    if status > 1:
+                        s.check("fmi2SetReal", status, t)
+                status = s.do_step(s.c, t, h, 1)
+                if status > 1:
+                    s.check("fmi2DoStep", status, t)
+                if s.n_read:
+                    status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
+                    if status > 1:
+                        s.check("fmi2GetReal", status, t + h)
+            take(values, rec_idx, out=record[k + 1])
+    except _FailureError as failure:
+        raise _StepError(k, failure) from None
+
+
+def _jacobi_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
+    """Steps k0..k1-1: every instance takes the outputs of t_k, then all step, then all publish."""
+    take = np.take
+    k = k0
+    try:
+        for k in range(k0, k1):
+            t = t0 + k * h
+            for s in ordered:
+                if s.n_in:
+                    take(values, s.src, out=s.in_view)
+                    status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+                    if status > 1:
+                        s.check("fmi2SetReal", status, t)
+            for s in ordered:
+                status = s.do_step(s.c, t, h, 1)
+                if status > 1:
+                    s.check("fmi2DoStep", status, t)
+            for s in ordered:
+                if s.n_read:
+                    status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
+                    if status > 1:
+                        s.check("fmi2GetReal", status, t + h)
+            take(values, rec_idx, out=record[k + 1])
+    except _FailureError as failure:
+        raise _StepError(k, failure) from None
