@@ -40,6 +40,7 @@ import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 from .errors import PpcCosimError
 from .robot import RobotModel
@@ -134,6 +135,10 @@ class LibpythonWarning(UserWarning):
     """The build could not record the libpython dependency: C hosts will not load the FMUs."""
 
 
+GUID_RESOURCE = "guid.txt"
+"""The GUID of the build, kept in resources/ so a host can detect a mismatched modelDescription.xml."""
+
+
 def script_path(recipe: FmuRecipe) -> Path:
     """Where the recipe's script is installed (the package directory of plant_fmu/controller_fmu)."""
     spec = importlib.util.find_spec(recipe.package)
@@ -204,6 +209,8 @@ def _finish_fmu(fmu: Path, module: str, cls: str, support: tuple[Path, Path] | N
             contents[binaries[0]] = binary.read_bytes()
     entry = f"{module}_entry"
     contents["resources/slavemodule.txt"] = entry.encode()
+    guid = ElementTree.fromstring(contents["modelDescription.xml"]).get("guid", "")
+    guid_name = f"resources/{GUID_RESOURCE}"
     entry_name = f"resources/{entry}.py"
     entry_text = ENTRY_TEMPLATE.format(model=cls, module=module, cls=cls).encode()
     staged = fmu.with_name(fmu.name + ".tmp")
@@ -211,6 +218,7 @@ def _finish_fmu(fmu: Path, module: str, cls: str, support: tuple[Path, Path] | N
         for info in infos:
             archive.writestr(info, contents[info.filename])
         archive.writestr(entry_name, entry_text)
+        archive.writestr(guid_name, guid)
     os.replace(staged, fmu)
 
 

@@ -13,13 +13,16 @@ import contextlib
 import ctypes
 import itertools
 import shutil
+import stat
 import sys
 import tempfile
 import zipfile
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import TextIO
+from xml.etree import ElementTree
 
+from .build import GUID_RESOURCE
 from .errors import FMUFileError
 
 __all__ = [
@@ -67,19 +70,70 @@ class FmuInfo:
         return {v.name: v for v in self.variables}
 
 
+def _unsafe_entry(name: str, mode: int) -> str | None:
+    """Why a zip entry must not be extracted (None if it is safe)."""
+    if stat.S_ISLNK(mode):
+        return "is a symbolic link"
+    posix = name.replace("\\", "/")
+    if posix.startswith("/") or PureWindowsPath(name).drive:
+        return "is an absolute path"
+    if ".." in PurePosixPath(posix).parts:
+        return "climbs out of the extraction folder ('..')"
+    return None
+
+
+def _check_archive(path: Path) -> list[str]:
+    """The archive's entry names, after refusing entries that would escape the extraction folder."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            infos = archive.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FMUFileError(f"{path}: not an FMU (not a readable zip archive: {exc})") from None
+    for info in infos:
+        reason = _unsafe_entry(info.filename, info.external_attr >> 16)
+        if reason:
+            raise FMUFileError(
+                f"{path}: refused before extracting: entry {info.filename!r} {reason}"
+                " (an FMU's files must stay inside its folder)"
+            )
+    names = [info.filename for info in infos]
+    if "modelDescription.xml" not in names:
+        raise FMUFileError(f"{path}: not an FMU (no modelDescription.xml at the top of the archive)")
+    return names
+
+
+def _check_kind(path: Path) -> None:
+    """Refuse anything but FMI 2.0 co-simulation, from the XML itself (before fmpy parses it)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    except ElementTree.ParseError as exc:
+        raise FMUFileError(f"{path}: modelDescription.xml is not well-formed XML: {exc}") from None
+    version = root.get("fmiVersion")
+    if version != "2.0":
+        raise FMUFileError(f"{path}: FMI version {version}; expected an FMI 2.0 FMU")
+    if root.find("CoSimulation") is None:
+        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
+
+
 def read_fmu_description(path: str | Path) -> FmuInfo:
     """Check an FMU file and read its model description (FMUFileError on any problem).
 
-    Requires an FMI 2.0 co-simulation FMU. This is the single entry point for
-    FMU file checks.
+    Requires an FMI 2.0 co-simulation FMU whose archive stays inside its
+    folder (zip slip is refused before anything is extracted), with a binary
+    for this platform, and, for the package's own FMUs, the GUID recorded at
+    build time equal to the model description's. This is the single entry
+    point for FMU file checks.
     """
-    from fmpy import read_model_description
+    from fmpy import platform, read_model_description, sharedLibraryExtension
 
     path = Path(path)
     if not path.is_file():
         raise FMUFileError(f"{path}: no such FMU file")
     if not zipfile.is_zipfile(path):
         raise FMUFileError(f"{path}: not an FMU (not a zip archive)")
+    names = _check_archive(path)
+    _check_kind(path)
     try:
         md = read_model_description(path, validate=False)
     except Exception as exc:  # fmpy raises bare exceptions for malformed archives
@@ -87,7 +141,24 @@ def read_fmu_description(path: str | Path) -> FmuInfo:
     if md.fmiVersion != "2.0":
         raise FMUFileError(f"{path}: FMI version {md.fmiVersion}; expected an FMI 2.0 FMU")
     if md.coSimulation is None:
-        raise FMUFileError(f"{path}: not a co-simulation FMU; expected FMI 2.0 co-simulation")
+        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
+    identifier = md.coSimulation.modelIdentifier
+    binary = f"binaries/{platform}/{identifier}{sharedLibraryExtension}"
+    if binary not in names:
+        present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
+        raise FMUFileError(
+            f"{path}: no binary for this platform ({binary} is missing;"
+            f" the FMU has binaries for: {', '.join(present) or 'none'})"
+        )
+    recorded = f"resources/{GUID_RESOURCE}"
+    if recorded in names:
+        with zipfile.ZipFile(path) as archive:
+            built_guid = archive.read(recorded).decode("utf-8", "replace").strip()
+        if built_guid != md.guid:
+            raise FMUFileError(
+                f"{path}: GUID mismatch: modelDescription.xml has {md.guid}, the FMU was built"
+                f" as {built_guid} (the model description belongs to another build)"
+            )
     variables = tuple(
         FmuVariable(
             name=v.name,

@@ -182,7 +182,8 @@ class ManipulatorPlant:
         """
         tau = np.asarray(tau, dtype=float)
         if not np.all(np.isfinite(tau)):
-            raise NonFiniteError("input tau", t, tau.tolist())
+            bad = ", ".join(f"tau[{i + 1}]" for i in np.flatnonzero(~np.isfinite(tau)))
+            raise NonFiniteError(f"input {bad}", t, tau.tolist())
         q, dq = self.q, self.dq
         k = self._p.substeps
         dt = h / k

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -50,6 +49,7 @@ class VectorSlave(Fmi2Slave):
         self.ready = False
         self.failed = False
         self.failure = ""
+        self.phase = "instantiated"
 
     # --- variable registration -------------------------------------------------
     def _register(self, var, unit: str | None) -> None:
@@ -137,12 +137,14 @@ class VectorSlave(Fmi2Slave):
         state = super()._get_fmu_state()
         state["__model__"] = self.model_state() if self.ready else None
         state["__ready__"] = self.ready
+        state["__phase__"] = self.phase
         return state
 
     def _set_fmu_state(self, state: dict) -> None:
         state = dict(state)
         model = state.pop("__model__", None)
         self.ready = bool(state.pop("__ready__", self.ready))
+        self.phase = str(state.pop("__phase__", self.phase))
         super()._set_fmu_state(state)
         if model is not None:
             self.restore_model_state(model)
@@ -155,7 +157,22 @@ class VectorSlave(Fmi2Slave):
         """Log ``message`` with fmi2Warning status."""
         self.log(message, Fmi2Status.warning)
 
+    def enter_initialization_mode(self) -> None:
+        if self.phase != "instantiated":
+            self._fail(PpcCosimError(f"enterInitializationMode called in the {self.phase} state"))
+            return
+        self.phase = "initialising"
+
     def exit_initialization_mode(self) -> None:
+        if self.phase != "initialising":
+            self._fail(
+                PpcCosimError(
+                    f"exitInitializationMode called in the {self.phase} state"
+                    " (expected after enterInitializationMode)"
+                )
+            )
+            return
+        self.phase = "stepping"
         try:
             self.setup()
         except Exception as exc:  # must not reach pythonfmu (module notes)
@@ -165,9 +182,15 @@ class VectorSlave(Fmi2Slave):
         self.failed = False
         self.failure = ""
 
+    def terminate(self) -> None:
+        self.phase = "terminated"
+        self.ready = False
+
     def do_step(self, current_time: float, step_size: float) -> bool:
         if not self.ready:
-            if self.failed:
+            if self.phase == "terminated":
+                self.error(f"{self.instance_name}: doStep called after terminate")
+            elif self.failed:
                 self.error(f"{self.instance_name}: cannot step after a failure: {self.failure}")
             else:
                 self.error(f"{self.instance_name}: doStep called before initialisation completed")
@@ -187,8 +210,3 @@ class VectorSlave(Fmi2Slave):
         else:
             self.failure = f"internal error {type(exc).__name__}: {exc}"
         self.error(f"{self.instance_name}: {self.failure}")
-
-
-def as_array(values) -> np.ndarray:
-    """A fresh float array (helper for slaves)."""
-    return np.array(values, dtype=float)
