@@ -165,3 +165,18 @@ def test_a_bad_start_value_is_reported_at_initialisation(built_fmus, capfd):
     with pytest.raises(FMICallException):
         plant_fmu.slave.doStep(0.0, 1e-3)
     plant_fmu.close()
+
+
+def test_a_nan_torque_is_refused_naming_the_variable_and_time(built_fmus, capfd):
+    """tau[2] = NaN fails the step with a message naming tau[2] and t; the outputs stay finite."""
+    from fmpy.fmi1 import FMICallException
+
+    plant_fmu = Instance(built_fmus["Manipulator"], "plant")
+    plant_fmu.set("tau", [0.0, 250.0, 40.0])
+    plant_fmu.slave.doStep(0.0, 1e-3)
+    plant_fmu.set("tau", [0.0, float("nan"), 40.0])
+    with pytest.raises(FMICallException):
+        plant_fmu.slave.doStep(1e-3, 1e-3)
+    assert np.all(np.isfinite(plant_fmu.get("q", 3))) and np.all(np.isfinite(plant_fmu.get("dq", 3)))
+    plant_fmu.close()
+    assert "input tau[2] is not finite at t = 0.001 s" in capfd.readouterr().out
