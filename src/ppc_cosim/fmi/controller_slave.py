@@ -105,10 +105,8 @@ class ControllerSlave(VectorSlave):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             self.law = self.law_class(robot, self.parameters())
-        for warning in caught:
+        for warning in caught:  # through the FMI logger only: the host shows it (no second copy)
             self.warning(f"{self.instance_name}: {warning.message}")
-            # also on the host's Python warnings channel, for a command line running the FMU in-process
-            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
         for name in self.output_names:
             setattr(self, name, np.zeros(self.n))
         for name, value in self.law.initial_extras().items():
