@@ -320,7 +320,7 @@ def test_baselines_start_from_comparable_torques(loops):
 
 
 def test_lemma_2_violation_is_logged_as_an_fmi_warning(loops):
-    """The proposed controller logs one fmi2Warning naming 4000 and 4176 (eq. 8), and no second Python copy."""
+    """The proposed controller logs one fmi2Warning naming 4000 and 4176 (eq. 8), and no Python copy."""
     texts = loops["PPC_STSMC"].warnings
     assert len(texts) == 1 and "4000" in texts[0] and "4176" in texts[0]
     assert loops["PPC_STSMC"].python_warnings == []
