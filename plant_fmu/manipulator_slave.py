@@ -69,6 +69,9 @@ class Manipulator(VectorSlave):
             "substeps", "parameter", None, "Integrator substeps per communication step, >= 1", "integer"
         )
         self.scalar("max_joint_speed", "parameter", "rad/s", "Divergence guard: |dq| above it is an error")
+        self.vector("noise_q_std", "parameter", "rad", "Sensor noise: std of the measured q, >= 0")
+        self.vector("noise_dq_std", "parameter", "rad/s", "Sensor noise: std of the measured dq, >= 0")
+        self.scalar("noise_seed", "parameter", None, "Sensor noise: seed of its generator, >= 0", "integer")
         self.scalar(
             "robot_description", "parameter", None, "URDF file, relative to the resources folder", "string"
         )

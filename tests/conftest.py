@@ -30,3 +30,17 @@ def built_fmus(tmp_path_factory) -> dict[str, Path]:
     names = [r.name for r in RECIPES if script_path(r).is_file()]
     paths = build_fmus(tmp_path_factory.mktemp("fmus"), names=names)
     return {path.stem: path for path in paths}
+
+
+@pytest.fixture(autouse=True)
+def _pin_fmpy_logger():
+    """After each test, point fmpy's process-wide logger proxy back at a logger that never dies.
+
+    fmpy's default FMU2Slave.instantiate() and simulate_fmu register a logger
+    owned by their FMU object; once that object is gone, the next FMU message
+    would call freed memory (ppc_cosim.fmu_loader.pin_logger).
+    """
+    yield
+    from ppc_cosim.fmu_loader import pin_logger
+
+    pin_logger()

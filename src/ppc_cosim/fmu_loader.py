@@ -337,6 +337,33 @@ def _dispatch(env, instance, status, category, message) -> None:
         print(str(LogRecord(name, int(status), cat, text)), file=sys.stderr, flush=True)
 
 
+_PINNED = None
+
+
+def pin_logger() -> None:
+    """Make fmpy's native logger proxy call this module's logger again.
+
+    The proxy keeps one logger for the whole process, the one registered
+    last. fmpy's own ``FMU2Slave.instantiate()`` and ``simulate_fmu``
+    register a logger that dies with their FMU object, after which any FMU's
+    message would call freed memory and corrupt the process. Call this after
+    using those fmpy APIs; :func:`open_fmu` does it for every instance.
+    """
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    global _LOGGER, _PINNED
+    if _LOGGER is None:
+        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+    _PINNED = fmi2CallbackFunctions()
+    _PINNED.logger = _LOGGER
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(ctypes.byref(_PINNED))
+    except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
+        pass
+
+
 def _make_callbacks(sink: LoadedFMU):
     """fmi2CallbackFunctions for one instance: the shared logger, and a componentEnvironment naming it."""
     from fmpy import calloc, free

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from .engines import LazyEngine
 from .errors import PpcCosimError
 from .master import Outcome, ProgressFn, Recorder, simulate
 from .progress import RunProgress
@@ -23,8 +24,8 @@ __all__ = ["ENGINES", "Engine", "RunResult", "register_engine", "run_one", "run_
 
 Engine = Callable[[RunPlan, Recorder | None, ProgressFn | None], Outcome]
 
-ENGINES: dict[str, Engine] = {"fmpy": simulate}
-"""Engines by name; "fmpy" is the default."""
+ENGINES: dict[str, Engine] = {"fmpy": simulate, "libcosim": LazyEngine("ppc_cosim.engines.libcosim")}
+"""Engines by name; "fmpy" is the default; "libcosim" imports libcosimpy only when it runs."""
 
 
 def register_engine(name: str, engine: Engine) -> None:

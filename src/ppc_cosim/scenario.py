@@ -7,16 +7,20 @@ Two stages, both before anything runs:
 * :func:`plan_runs` reads the model description of every FMU the scenario
   names and resolves variables, connections, start values and recorded
   columns into one :class:`RunPlan` per run (a list of FMUs for an instance
-  means one run per FMU).
+  means one run per FMU);
+* :func:`plan_sweep` resolves the optional ``[sweep]`` table (a grid or a
+  seeded Monte Carlo over start values) into one :class:`SweepRun` per
+  (point, run), each holding a :class:`RunPlan` with the changed start values.
 
 Every error is a :class:`~ppc_cosim.errors.ScenarioError` whose one-line
 message names the file, the key and what was expected. The format is
-documented in docs/scenarios.md.
+documented in docs/scenarios.md, the ``[sweep]`` table in docs/robustness.md.
 """
 
 from __future__ import annotations
 
 import difflib
+import itertools
 import math
 import re
 import tomllib
@@ -36,14 +40,29 @@ __all__ = [
     "Scenario",
     "InstancePlan",
     "RunPlan",
+    "SWEEP_MODES",
+    "SweepParameter",
+    "SweepSpec",
+    "SweepRun",
     "load_scenario",
     "plan_runs",
+    "plan_sweep",
 ]
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 """Master algorithms; the first is the default."""
 
-TOP_KEYS = ("name", "description", "experiment", "master", "instances", "connections", "record", "metrics")
+TOP_KEYS = (
+    "name",
+    "description",
+    "experiment",
+    "master",
+    "instances",
+    "connections",
+    "record",
+    "metrics",
+    "sweep",
+)
 EXPERIMENT_KEYS = ("start", "stop", "step")
 MASTER_KEYS = ("algorithm", "order")
 INSTANCE_KEYS = ("fmu", "start")
@@ -61,6 +80,11 @@ METRICS_KEYS = (
     "dl",
     "du",
 )
+SWEEP_KEYS = ("mode", "runs", "samples", "seed", "parameters")
+SWEEP_PARAMETER_KEYS = ("values", "linspace", "uniform", "normal", "apply", "label")
+SWEEP_MODES = ("grid", "monte-carlo")
+"""Sweep modes; the first is the default."""
+SWEEP_APPLY = ("value", "scale")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _ELEMENT = re.compile(r"^(.*)\[(\d+)\]$")
 
@@ -121,6 +145,77 @@ class MetricsSpec:
 
 
 @dataclass(frozen=True)
+class SweepParameter:
+    """One swept start value of the ``[sweep]`` table.
+
+    ``target`` is ``instance.variable`` (a scalar, or a vector base name for
+    every element); ``apply`` is ``"value"`` (the swept number is the start
+    value) or ``"scale"`` (it multiplies the base value: the scenario's start
+    value, else the FMU's default). Exactly one of ``values`` (a grid axis, or
+    the choices of a Monte Carlo draw) and ``distribution`` (``("uniform",
+    low, high)`` or ``("normal", mean, std)``, Monte Carlo only) is set. A
+    value of a vector variable is one value for every element or a tuple of
+    one per element. ``label`` names the sweep.csv column; ``key`` locates the
+    parameter in the file; ``kind`` is the key that gave the values (values,
+    linspace, uniform or normal).
+    """
+
+    target: str
+    instance: str
+    variable: str
+    apply: str
+    values: tuple[Any, ...] | None
+    distribution: tuple[str, float, float] | None
+    label: str
+    key: str
+    kind: str = "values"
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """The ``[sweep]`` table: a grid (every combination of the parameters' values, the first
+    parameter varying slowest) or ``samples`` seeded Monte Carlo draws, for each of ``runs``
+    (None: every run of the scenario)."""
+
+    mode: str
+    parameters: tuple[SweepParameter, ...]
+    runs: tuple[str, ...] | None = None
+    samples: int | None = None
+    seed: int = 0
+
+    @property
+    def labels(self) -> list[str]:
+        """The sweep.csv column of each parameter, in file order."""
+        return [p.label for p in self.parameters]
+
+    def points(self) -> list[tuple[Any, ...]]:
+        """The swept values of every point: one value (or scale factor) per parameter.
+
+        Grid: the Cartesian product in file order (the last parameter varies
+        fastest). Monte Carlo: numpy's PCG64 generator seeded with ``seed``
+        draws sample by sample, parameter by parameter in file order, so the
+        first k samples do not change when ``samples`` grows.
+        """
+        if self.mode == "grid":
+            return list(itertools.product(*(p.values for p in self.parameters)))
+        import numpy as np
+
+        rng = np.random.Generator(np.random.PCG64(self.seed))
+        points = []
+        for _ in range(self.samples or 0):
+            point = []
+            for p in self.parameters:
+                if p.distribution is None:
+                    point.append(p.values[int(rng.integers(len(p.values)))])
+                elif p.distribution[0] == "uniform":
+                    point.append(float(rng.uniform(p.distribution[1], p.distribution[2])))
+                else:
+                    point.append(float(rng.normal(p.distribution[1], p.distribution[2])))
+            points.append(tuple(point))
+        return points
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A parsed, structurally valid scenario file."""
 
@@ -134,6 +229,7 @@ class Scenario:
     connections: tuple[ConnectionSpec, ...]
     record: tuple[tuple[str, tuple[str, ...]], ...]
     metrics: MetricsSpec
+    sweep: SweepSpec | None = None
 
     def instance(self, name: str) -> InstanceSpec:
         """The instance called ``name``."""
@@ -221,6 +317,18 @@ class RunPlan:
     def column_names(self) -> list[str]:
         """The CSV header: time, then instance.variable."""
         return ["time", *(name for name, _ in self.columns)]
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One run of a sweep: point ``point`` (its swept ``values``, one per parameter, as in the
+    file: a value or a scale factor) for the scenario's run ``run``; ``plan`` is that run's
+    RunPlan with the swept start values set (picklable, for a Dask worker)."""
+
+    point: int
+    run: str
+    values: tuple[Any, ...]
+    plan: RunPlan
 
 
 # --- stage 1: the file ----------------------------------------------------------------
@@ -345,6 +453,8 @@ def load_scenario(path: str | Path) -> Scenario:
     connections = _connections(f, data.get("connections", []), names)
     record = _record(f, data.get("record", {}), names)
     metrics = _metrics(f, data.get("metrics", {}), names)
+    run_names = _run_names(name, instances)
+    sweep = _sweep(f, data["sweep"], names, run_names) if "sweep" in data else None
     return Scenario(
         path=path,
         name=name,
@@ -356,7 +466,14 @@ def load_scenario(path: str | Path) -> Scenario:
         connections=connections,
         record=record,
         metrics=metrics,
+        sweep=sweep,
     )
+
+
+def _run_names(name: str, instances: tuple[InstanceSpec, ...]) -> list[str]:
+    """The run names Scenario.runs() will give (before the Scenario exists)."""
+    varied = next((i for i in instances if len(i.fmus) > 1), None)
+    return [name] if varied is None else [fmu.stem for fmu in varied.fmus]
 
 
 def _instances(f: _File, table: dict, base: Path) -> tuple[InstanceSpec, ...]:
@@ -500,6 +617,134 @@ def _metrics(f: _File, value: Any, names: list[str]) -> MetricsSpec:
     if "psi0" in value:
         options["psi0"] = f.numbers(value["psi0"], "metrics.psi0")
     return replace(spec, **options)
+
+
+def _sweep(f: _File, value: Any, names: list[str], run_names: list[str]) -> SweepSpec:
+    value = f.table(value, "sweep")
+    f.keys(value, SWEEP_KEYS, "sweep.")
+    mode = value.get("mode", SWEEP_MODES[0])
+    if mode not in SWEEP_MODES:
+        raise f.error("sweep.mode", f"is {_kind(mode)}", f"one of {', '.join(map(repr, SWEEP_MODES))}")
+    runs = None
+    if "runs" in value:
+        runs = f.strings(value["runs"], "sweep.runs")
+        for i, run in enumerate(runs):
+            if run not in run_names:
+                raise f.error(
+                    f"sweep.runs[{i}]",
+                    f"unknown run {run!r}",
+                    f"one of the scenario's runs: {', '.join(run_names)}",
+                )
+            if runs.count(run) > 1:
+                raise f.error("sweep.runs", f"run {run!r} appears twice", "each run once")
+    monte_carlo = mode == "monte-carlo"
+    samples = None
+    seed = 0
+    for key in ("samples", "seed"):
+        if key in value and not monte_carlo:
+            raise f.error(f"sweep.{key}", "is only for a Monte Carlo sweep", "mode = 'monte-carlo' with it")
+    if monte_carlo:
+        if "samples" not in value:
+            raise f.error("sweep.samples", "missing", "the number of Monte Carlo samples (an integer >= 1)")
+        samples = _integer(f, value["samples"], "sweep.samples", 1)
+        seed = _integer(f, value.get("seed", 0), "sweep.seed", 0)
+    if "parameters" not in value:
+        raise f.error(
+            "sweep.parameters",
+            "missing",
+            'a [sweep.parameters] table: "instance.variable" = { values = [...] }',
+        )
+    table = f.table(value["parameters"], "sweep.parameters")
+    if not table:
+        raise f.error("sweep.parameters", "is empty", "at least one swept start value")
+    parameters = []
+    labels: dict[str, str] = {}
+    for target, spec in table.items():
+        key = f"sweep.parameters.{target}"
+        instance, variable = _split(f, target, key, names)
+        spec = f.table(spec, key)
+        f.keys(spec, SWEEP_PARAMETER_KEYS, f"{key}.")
+        apply = spec.get("apply", SWEEP_APPLY[0])
+        if apply not in SWEEP_APPLY:
+            raise f.error(f"{key}.apply", f"is {_kind(apply)}", f"one of {', '.join(map(repr, SWEEP_APPLY))}")
+        given = [k for k in ("values", "linspace", "uniform", "normal") if k in spec]
+        allowed = ("uniform", "normal", "values") if monte_carlo else ("values", "linspace")
+        if len(given) != 1 or given[0] not in allowed:
+            problem = (
+                f"has {' and '.join(given)}" if given else "has none of values, linspace, uniform, normal"
+            )
+            raise f.error(key, f"{problem} (mode = {mode!r})", f"exactly one of {', '.join(allowed)}")
+        values = None
+        distribution = None
+        kind = given[0]
+        if kind == "values":
+            raw = spec["values"]
+            if not isinstance(raw, list) or not raw:
+                raise f.error(f"{key}.values", f"is {_kind(raw)}", "a non-empty list of values")
+            values = tuple(_sweep_value(f, item, f"{key}.values[{i}]") for i, item in enumerate(raw))
+        elif kind == "linspace":
+            raw = spec["linspace"]
+            if not isinstance(raw, list) or len(raw) != 3:
+                raise f.error(f"{key}.linspace", f"is {_kind(raw)}", "[start, stop, count]")
+            start = f.number(raw[0], f"{key}.linspace[0]")
+            stop = f.number(raw[1], f"{key}.linspace[1]")
+            count = _integer(f, raw[2], f"{key}.linspace[2]", 2)
+            values = tuple(start + (stop - start) * i / (count - 1) for i in range(count))
+        else:
+            raw = spec[kind]
+            if not isinstance(raw, list) or len(raw) != 2:
+                what = "[low, high]" if kind == "uniform" else "[mean, standard deviation]"
+                raise f.error(f"{key}.{kind}", f"is {_kind(raw)}", what)
+            a = f.number(raw[0], f"{key}.{kind}[0]")
+            b = f.number(raw[1], f"{key}.{kind}[1]")
+            if kind == "uniform" and not a < b:
+                raise f.error(f"{key}.uniform", f"[{a:g}, {b:g}] is empty", "[low, high] with low < high")
+            if kind == "normal" and not b > 0.0:
+                raise f.error(f"{key}.normal[1]", f"is {b:g}", "a standard deviation > 0")
+            distribution = (kind, a, b)
+        default_label = f"{target}.scale" if apply == "scale" else target
+        label = f.string(spec.get("label", default_label), f"{key}.label")
+        if label in labels or label in _SWEEP_RESERVED:
+            where = f"the label of {labels[label]}" if label in labels else "a column of sweep.csv"
+            raise f.error(f"{key}.label", f"{label!r} is {where}", "a distinct column name (label = ...)")
+        labels[label] = key
+        parameters.append(
+            SweepParameter(
+                target=target,
+                instance=instance,
+                variable=variable,
+                apply=apply,
+                values=values,
+                distribution=distribution,
+                label=label,
+                key=key,
+                kind=kind,
+            )
+        )
+    return SweepSpec(mode=mode, parameters=tuple(parameters), runs=runs, samples=samples, seed=seed)
+
+
+_SWEEP_RESERVED = ("point", "run", "status", "message")
+
+
+def _integer(f: _File, value: Any, key: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise f.error(key, f"is {_kind(value)}", f"an integer >= {minimum}")
+    return value
+
+
+def _sweep_value(f: _File, item: Any, key: str) -> Any:
+    """A swept value: a number, boolean or string, or a list of numbers (one per element)."""
+    if isinstance(item, list):
+        if not item:
+            raise f.error(key, "is an empty list", "a value or a list of one value per element")
+        for i, element in enumerate(item):
+            if isinstance(element, bool) or not isinstance(element, int | float):
+                raise f.error(f"{key}[{i}]", f"is {_kind(element)}", "a number")
+        return tuple(item)
+    if isinstance(item, dict) or not isinstance(item, bool | int | float | str):
+        raise f.error(key, f"is {_kind(item)}", "a number, boolean, string or a list of numbers")
+    return item
 
 
 # --- stage 2: against the FMUs --------------------------------------------------------
@@ -729,3 +974,148 @@ def plan_runs(scenario: Scenario) -> list[RunPlan]:
     f = _File(scenario.path)
     cache: dict[Path, FmuInfo] = {}
     return [_resolve_run(f, scenario, name, files, cache) for name, files in scenario.runs()]
+
+
+def plan_sweep(scenario: Scenario) -> list[SweepRun]:
+    """Every (point, run) of the scenario's ``[sweep]``, resolved and validated against the FMUs.
+
+    Runs :func:`plan_runs` first (the whole scenario is validated), then checks
+    every swept variable in the FMU of every swept run: it exists, takes a
+    start value (a parameter or an unconnected input), each value has the
+    variable's type and size; ``apply = "scale"``, ``linspace``, ``uniform``
+    and ``normal`` need Real variables. Order: point by point, the runs in the
+    scenario's order within a point. ScenarioError on the first problem.
+    """
+    f = _File(scenario.path)
+    spec = scenario.sweep
+    if spec is None:
+        raise ScenarioError(f"{scenario.path}: sweep: missing; expected a [sweep] table (docs/robustness.md)")
+    chosen = spec.runs or tuple(name for name, _ in scenario.runs())
+    base = {plan.name: plan for plan in plan_runs(scenario)}
+    plans = [base[name] for name in chosen]
+    infos: dict[Path, FmuInfo] = {}
+
+    def info_of(path: Path) -> FmuInfo:
+        if path not in infos:
+            infos[path] = read_fmu_description(path)
+        return infos[path]
+
+    # resolved[run][parameter] = (instance index, [(variable, base value or None)])
+    resolved: dict[str, list[tuple[int, list[tuple[FmuVariable, Any]]]]] = {}
+    for plan in plans:
+        per_run = []
+        taken: dict[tuple[str, str], str] = {}
+        for p in spec.parameters:
+            index = next(i for i, inst in enumerate(plan.instances) if inst.name == p.instance)
+            inst = plan.instances[index]
+            info = info_of(inst.fmu)
+            try:
+                scalars = _expand(f, info, p.variable, p.key, p.instance)
+            except ScenarioError:
+                if len(plans) > 1 and any(
+                    p.variable in info_of(other.instances[index].fmu).by_name()
+                    or any(
+                        v.name.startswith(f"{p.variable}[")
+                        for v in info_of(other.instances[index].fmu).variables
+                    )
+                    for other in plans
+                ):
+                    raise f.error(
+                        p.key,
+                        f"{p.target}: no variable {p.variable!r} in {inst.fmu.name} (run {plan.name})",
+                        "a variable of every swept run's FMU (sweep.runs lists the runs to sweep)",
+                    ) from None
+                raise
+            starts = {var.name: value for var, value in inst.start_values}
+            connected = {var.name for var in inst.inputs}
+            elements = []
+            for var in scalars:
+                if var.causality not in ("parameter", "input") or var.variability == "constant":
+                    raise f.error(
+                        p.key,
+                        f"{p.instance}.{var.name} is {_causality(var)}",
+                        "a parameter or an input (only those take start values)",
+                    )
+                if var.name in connected:
+                    raise f.error(
+                        p.key,
+                        f"{p.instance}.{var.name} is fed by a connection",
+                        "a parameter or an unconnected input (the connection would override it)",
+                    )
+                if (p.instance, var.name) in taken:
+                    raise f.error(
+                        p.key,
+                        f"{p.instance}.{var.name} is also swept by {taken[(p.instance, var.name)]}",
+                        "each variable swept once",
+                    )
+                taken[(p.instance, var.name)] = p.key
+                real_only = p.apply == "scale" or p.kind != "values"
+                if real_only and var.type != "Real":
+                    what = "apply = 'scale'" if p.apply == "scale" else p.kind
+                    raise f.error(
+                        p.key, f"{p.instance}.{var.name} is {var.type}", f"a Real variable (for {what})"
+                    )
+                base_value = None
+                if p.apply == "scale":
+                    base_value = starts.get(var.name, var.start)
+                    try:
+                        base_value = float(base_value)
+                    except (TypeError, ValueError):
+                        raise f.error(
+                            p.key,
+                            f"{p.instance}.{var.name} has no default start value to scale",
+                            "apply = 'value' (or a start value in the scenario)",
+                        ) from None
+                elements.append((var, base_value))
+            if p.values is not None:
+                for i, item in enumerate(p.values):
+                    _sweep_elements(f, p, f"{p.key}.values[{i}]", item, elements)
+            per_run.append((index, elements))
+        resolved[plan.name] = per_run
+
+    points = spec.points()
+    width = max(2, len(str(len(points) - 1)))
+    result = []
+    for number, point in enumerate(points):
+        for plan in plans:
+            instances = list(plan.instances)
+            for p, item, (index, elements) in zip(spec.parameters, point, resolved[plan.name], strict=True):
+                values = _sweep_elements(f, p, p.key, item, elements)
+                inst = instances[index]
+                start = list(inst.start_values)
+                position = {var.name: k for k, (var, _) in enumerate(start)}
+                for (var, _), value in zip(elements, values, strict=True):
+                    if var.name in position:
+                        start[position[var.name]] = (var, value)
+                    else:
+                        start.append((var, value))
+                instances[index] = replace(inst, start_values=tuple(start))
+            variant = replace(plan, name=f"{plan.name}_p{number:0{width}d}", instances=tuple(instances))
+            result.append(SweepRun(point=number, run=plan.name, values=point, plan=variant))
+    return result
+
+
+def _sweep_elements(
+    f: _File, p: SweepParameter, key: str, item: Any, elements: list[tuple[FmuVariable, Any]]
+) -> list[Any]:
+    """The start value of each element for one swept value (checked against the types)."""
+    items = item if isinstance(item, tuple) else (item,) * len(elements)
+    if len(items) != len(elements):
+        raise f.error(
+            key,
+            f"{len(items)} value(s) for {len(elements)} element(s) of {p.target}",
+            f"{len(elements)} values (or one for all)",
+        )
+    result = []
+    for (var, base_value), value in zip(elements, items, strict=True):
+        if p.apply == "scale":
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise f.error(key, f"the scale factor is {_kind(value)}", "a number")
+            result.append(float(value) * base_value)
+            continue
+        types, text = _PYTHON_TYPES.get(var.type, ((), var.type))
+        ok = isinstance(value, types) and (var.type == "Boolean" or not isinstance(value, bool))
+        if not ok:
+            raise f.error(key, f"{p.instance}.{var.name} is {var.type}, the value is {_kind(value)}", text)
+        result.append(float(value) if var.type == "Real" else value)
+    return result

@@ -104,7 +104,8 @@ class Instance:
         )
         instance = cls(slave, {v.name: v.valueReference for v in md.modelVariables})
         _SINKS[name] = instance.messages
-        callbacks = _ROUTED_CALLBACKS["router"]
+        # re-register the router: the suite points the proxy at the loader's logger after each test
+        callbacks = _ROUTED_CALLBACKS["router"] = _proxied_callbacks(_ROUTER)
         slave.instantiate(callbacks=callbacks, loggingOn=True)
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()

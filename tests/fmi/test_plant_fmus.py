@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy import read_model_description
 
 from ppc_cosim.build import build_fmus
+from ppc_cosim.fmu_loader import open_fmu
 from ppc_cosim.paper import paper_initial_state
 from ppc_cosim.plant import ManipulatorPlant, PlantParameters
 from ppc_cosim.reference import ReferenceTrajectory
@@ -15,18 +15,12 @@ from ppc_cosim.robots import ARM_6DOF_URDF
 
 
 class Instance:
-    """One FMU instance with value references by name (test helper)."""
+    """One FMU instance opened by the project's loader, with value references by name (test helper)."""
 
     def __init__(self, path, name: str, start: dict | None = None) -> None:
-        self.md = read_model_description(path)
-        self.slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=extract(path),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.slave.instantiate(loggingOn=True)
+        self.loaded = open_fmu(path, name, echo_level=9)
+        self.slave = self.loaded.fmu
+        self.vr = {v.name: v.vr for v in self.loaded.info.variables}
         self.slave.setupExperiment(startTime=0.0)
         self.slave.enterInitializationMode()
         for key, value in (start or {}).items():
@@ -38,6 +32,11 @@ class Instance:
                 self.slave.setReal([self.vr[key]], [float(value)])
         self.slave.exitInitializationMode()
 
+    @property
+    def messages(self) -> str:
+        """Every message the instance logged, one per line."""
+        return "\n".join(record.message for record in self.loaded.log)
+
     def get(self, name: str, n: int) -> np.ndarray:
         return np.array(self.slave.getReal([self.vr[f"{name}[{i}]"] for i in range(1, n + 1)]))
 
@@ -47,8 +46,7 @@ class Instance:
         )
 
     def close(self) -> None:
-        self.slave.terminate()
-        self.slave.freeInstance()
+        self.loaded.close()
 
 
 def torque_profile(t: float, q: np.ndarray, gravity, amplitude: float = 30.0) -> np.ndarray:
@@ -136,7 +134,7 @@ def test_fmus_carry_the_robot_description(built_fmus):
         assert "resources/ppc_cosim/robot.py" in names
 
 
-def test_a_diverging_plant_fmu_fails_cleanly(built_fmus, capfd):
+def test_a_diverging_plant_fmu_fails_cleanly(built_fmus):
     """A diverging state gives fmi2Discard with a one-line error; terminate and free still work."""
     from fmpy.fmi1 import FMICallException
 
@@ -149,25 +147,25 @@ def test_a_diverging_plant_fmu_fails_cleanly(built_fmus, capfd):
     np.testing.assert_array_equal(plant_fmu.get("q", 3), q_before)
     with pytest.raises(FMICallException):
         plant_fmu.slave.doStep(1e-3, 1e-3)
+    out = plant_fmu.messages
     plant_fmu.close()
-    out = capfd.readouterr().out
     assert "plant: plant state diverged" in out and "t = 0.001 s" in out
     assert "cannot step after a failure" in out
 
 
-def test_a_bad_start_value_is_reported_at_initialisation(built_fmus, capfd):
+def test_a_bad_start_value_is_reported_at_initialisation(built_fmus):
     """An out-of-range start value is logged at initialisation naming it and its range; doStep is refused."""
     from fmpy.fmi1 import FMICallException
 
     plant_fmu = Instance(built_fmus["Manipulator"], "plant", {"mismatch": 1.5})
-    out = capfd.readouterr().out
+    out = plant_fmu.messages
     assert "mismatch = 1.5 is invalid: expected a number < 1" in out
     with pytest.raises(FMICallException):
         plant_fmu.slave.doStep(0.0, 1e-3)
     plant_fmu.close()
 
 
-def test_a_nan_torque_is_refused_naming_the_variable_and_time(built_fmus, capfd):
+def test_a_nan_torque_is_refused_naming_the_variable_and_time(built_fmus):
     """tau[2] = NaN fails the step with a message naming tau[2] and t; the outputs stay finite."""
     from fmpy.fmi1 import FMICallException
 
@@ -178,5 +176,6 @@ def test_a_nan_torque_is_refused_naming_the_variable_and_time(built_fmus, capfd)
     with pytest.raises(FMICallException):
         plant_fmu.slave.doStep(1e-3, 1e-3)
     assert np.all(np.isfinite(plant_fmu.get("q", 3))) and np.all(np.isfinite(plant_fmu.get("dq", 3)))
+    out = plant_fmu.messages
     plant_fmu.close()
-    assert "input tau[2] is not finite at t = 0.001 s" in capfd.readouterr().out
+    assert "input tau[2] is not finite at t = 0.001 s" in out

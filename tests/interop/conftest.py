@@ -162,3 +162,40 @@ def closed_loop(tmp_path):
     yield make
     for loop in loops:
         loop.free()
+
+
+@pytest.fixture
+def paper_scenario(tmp_path, built_fmus):
+    """paper_scenario(controllers, step=0.001, stop=2.0, master="jacobi", plant_start=None) -> a copy of
+    scenarios/paper.toml in tmp_path with the session's FMUs, the given runs, grid, master and plant start."""
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml").read_text(encoding="utf-8")
+    folder = next(iter(built_fmus.values())).parent
+    count = [0]
+
+    def write(
+        controllers: list[str],
+        step: float = 0.001,
+        stop: float = 2.0,
+        master: str = "jacobi",
+        plant_start: str | None = None,
+    ) -> Path:
+        fmus = ", ".join(f'"{folder / name}.fmu"' for name in controllers)
+        new = text.replace("../fmus/", f"{folder}/")
+        for pattern, replacement in (
+            (r"fmu = \[[^\]]*\]", f"fmu = [{fmus}]"),
+            (r"(?m)^step = .*$", f"step = {step!r}"),
+            (r"(?m)^stop = .*$", f"stop = {stop!r}"),
+            (r"(?m)^algorithm = .*$", f'algorithm = "{master}"'),
+            (r"(?m)^start = \{ integrator.*$", f"start = {plant_start}" if plant_start else None),
+        ):
+            if replacement is not None:
+                new, found = re.subn(pattern, replacement, new)
+                assert found == 1, f"scenarios/paper.toml changed: {pattern!r} matched {found} times"
+        count[0] += 1
+        path = tmp_path / f"paper_{count[0]}.toml"
+        path.write_text(new, encoding="utf-8")
+        return path
+
+    return write

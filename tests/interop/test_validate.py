@@ -70,3 +70,20 @@ def test_validate_rejects_a_file_that_is_no_fmu(tmp_path, capsys):
     junk.write_text("not a zip")
     assert main(["validate", str(junk)]) == 1
     assert "not a readable FMU" in capsys.readouterr().out
+
+
+def test_validate_reports_initial_on_an_input(built_fmus, tmp_path):
+    """The built inputs carry no initial attribute (FMI 2.0 2.2.7), and validate reports one put back."""
+    with zipfile.ZipFile(built_fmus["Manipulator"]) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    inputs = [v for v in root.iter("ScalarVariable") if v.get("causality") == "input"]
+    assert inputs and all(v.get("initial") is None for v in inputs)
+    broken = tmp_path / "Manipulator.fmu"
+
+    def put_back(r) -> None:
+        next(v for v in r.iter("ScalarVariable") if v.get("name") == "tau[1]").set("initial", "exact")
+
+    rewrite_description(built_fmus["Manipulator"], broken, put_back)
+    assert problems_of(broken) == [
+        "variable tau[1] has causality input and initial='exact'; FMI 2.0 allows no initial attribute there"
+    ]

@@ -21,7 +21,12 @@ normalised_error = st.floats(min_value=-0.8, max_value=0.8, allow_nan=False)
 amplitude = st.floats(min_value=0.0, max_value=10.0, allow_nan=False)
 
 
-@settings(max_examples=10, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=10,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(
     eps0=st.tuples(normalised_error, normalised_error, normalised_error),
     amplitudes=st.tuples(amplitude, amplitude, amplitude),

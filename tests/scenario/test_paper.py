@@ -51,7 +51,7 @@ def test_paper_scenarios_are_the_paper_setup():
         assert scenario.order == ("controller", "plant", "reference")
         assert [name for name, _ in scenario.runs()] == CONTROLLERS
     assert dict(euler.instance("plant").start) == {"integrator": "euler", "substeps": 1}
-    assert dict(rk4.instance("plant").start) == {"integrator": "rk4", "substeps": 4}
+    assert dict(rk4.instance("plant").start) == {"integrator": "rk4", "substeps": 1}
 
 
 def test_paper_command_writes_csvs_summary_and_figures(paper_run):

@@ -38,13 +38,16 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..results import format_table4
-    from ..runner import run_scenario
+    from ..runner import ENGINES, run_scenario
     from ..scenario import load_scenario
     from . import paper as paper_command
 
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
     )
+    check = getattr(ENGINES[args.engine], "check_scenario", None)
+    if check is not None:  # an engine that cannot run this scenario says so before anything runs
+        check(scenario)
     out = Path(args.out) if args.out else Path("results") / scenario.name
     results = run_scenario(scenario, out, engine=args.engine)
     if args.figures:

@@ -2,9 +2,9 @@
 
 Runs FMPy's ``validate_fmu`` (XML schema, variable names, ModelStructure,
 start values, causality/variability, units) and the project's own checks:
-every variable has a description, every Real has a unit declared in
-``UnitDefinitions``, ``ModelStructure`` has ``Outputs`` and
-``InitialUnknowns``. Prints the problems per FMU; the exit status is 1 if
+every variable has a description, no input has an ``initial`` attribute,
+every Real has a unit declared in ``UnitDefinitions``, ``ModelStructure``
+has ``Outputs`` and ``InitialUnknowns``. Prints the problems per FMU; the exit status is 1 if
 any FMU has a problem (or none was found).
 """
 

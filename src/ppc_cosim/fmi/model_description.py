@@ -4,7 +4,8 @@ pythonfmu 0.7 writes no units and no ``ModelStructure/InitialUnknowns``;
 FMI 2.0 (section 2.2.8) expects every output and every calculated start
 value among the initial unknowns. Our co-simulation outputs have no direct
 feedthrough (tau is computed inside doStep and held), so each output's
-``dependencies`` is empty.
+``dependencies`` is empty. pythonfmu also writes ``initial="exact"`` on
+inputs, which FMI 2.0 does not allow: it is removed.
 """
 
 from __future__ import annotations
@@ -36,6 +37,10 @@ BASE_UNITS: dict[str, dict[str, int] | None] = {
 """SI decomposition of every unit the FMUs use (FMI 2.0 BaseUnit exponents; None: no BaseUnit)."""
 
 
+_NO_INITIAL = ("input", "independent")
+"""Causalities whose variables may not have an ``initial`` attribute (FMI 2.0 section 2.2.7)."""
+
+
 def complete_model_description(root: Element, units: dict[str, str]) -> Element:
     """Add UnitDefinitions, ``unit`` attributes, output dependencies and InitialUnknowns."""
     variables = root.find("ModelVariables")
@@ -44,6 +49,10 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
     for index, scalar in enumerate(variables, start=1):
         name = scalar.get("name")
         indices[name] = index
+        if scalar.get("causality") in _NO_INITIAL:
+            # pythonfmu writes initial="exact" on inputs; FMI 2.0 (2.2.7, case D) allows no
+            # initial there, and FMI Library (libcosim's importer) logs an error per variable.
+            scalar.attrib.pop("initial", None)
         unit = units.get(name)
         real = scalar.find("Real")
         if unit is not None and real is not None:
@@ -84,7 +93,8 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
 def check_model_description(root: Element) -> list[str]:
     """The project's own checks beyond fmpy's validation, one message per problem.
 
-    Every variable has a description; every Real has a ``unit`` declared in
+    Every variable has a description; no input has an ``initial`` attribute
+    (fmpy does not check it, FMI Library does); every Real has a ``unit`` declared in
     ``UnitDefinitions``; ``ModelStructure`` has ``InitialUnknowns`` (and
     ``Outputs``) when the model has outputs.
     """
@@ -100,6 +110,11 @@ def check_model_description(root: Element) -> list[str]:
         name = scalar.get("name")
         if not (scalar.get("description") or "").strip():
             problems.append(f"variable {name} has no description")
+        if scalar.get("causality") in _NO_INITIAL and scalar.get("initial") is not None:
+            problems.append(
+                f"variable {name} has causality {scalar.get('causality')} and initial="
+                f"{scalar.get('initial')!r}; FMI 2.0 allows no initial attribute there"
+            )
         real = scalar.find("Real")
         if real is None:
             continue
