@@ -9,6 +9,7 @@ process pool can call it.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,16 @@ from .progress import RunProgress
 from .results import CsvRecorder, summary_row, write_summary
 from .scenario import RunPlan, Scenario, plan_runs
 
-__all__ = ["ENGINES", "Engine", "RunResult", "register_engine", "run_one", "run_plans", "run_scenario"]
+__all__ = [
+    "ENGINES",
+    "Engine",
+    "RunResult",
+    "register_engine",
+    "run_jobs_parallel",
+    "run_one",
+    "run_plans",
+    "run_scenario",
+]
 
 Engine = Callable[[RunPlan, Recorder | None, ProgressFn | None], Outcome]
 
@@ -105,6 +115,54 @@ def run_plans(
         if results:
             write_summary(out_dir / "summary.csv", [r.summary for r in results])
     return results
+
+
+def run_jobs_parallel(
+    jobs: list[tuple[RunPlan, Path]],
+    workers: int,
+    engine: str = "fmpy",
+    label: str = "",
+    show_progress: bool = True,
+) -> list[RunResult]:
+    """Run (plan, out_dir) jobs in ``workers`` processes; results in the jobs' order.
+
+    Each run is the same :func:`run_one` call as in a sequential run, in a fresh
+    spawned process (one interpreter per FMU set: pythonfmu FMUs run Python
+    in-process), so the results are identical to sequential ones. A progress
+    line is printed as each run ends. The caller writes the summaries.
+    """
+    import multiprocessing
+    import time
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    targets = [(Path(out), plan.name) for plan, out in jobs]
+    if len(set(targets)) != len(targets):
+        raise PpcCosimError("two parallel runs would write the same CSV (same run name in one folder)")
+    stream = sys.stderr
+    results: dict[int, RunResult] = {}
+    started = time.perf_counter()
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=max(1, min(workers, len(jobs))), mp_context=context) as pool:
+        futures = {pool.submit(run_one, plan, out, engine): i for i, (plan, out) in enumerate(jobs)}
+        try:
+            for done, future in enumerate(as_completed(futures), start=1):
+                index = futures[future]
+                result = future.result()
+                results[index] = result
+                if show_progress:
+                    prefix = f"{label} " if label else ""
+                    elapsed = time.perf_counter() - started
+                    print(
+                        f"{prefix}[{done}/{len(jobs)}] {result.name:<10} {result.status} in"
+                        f" {result.wall_time:.1f} s ({jobs[index][1]}; {elapsed:.1f} s elapsed)",
+                        file=stream,
+                        flush=True,
+                    )
+        except KeyboardInterrupt:
+            for future in futures:
+                future.cancel()
+            raise
+    return [results[i] for i in range(len(jobs))]
 
 
 def run_scenario(

@@ -4,7 +4,9 @@ Runs scenarios/paper.toml (explicit Euler plant at 1 ms, 20 s, the four
 controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
 TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 (RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
-measured ones. Missing FMUs are built first.
+measured ones. Missing FMUs are built first. The eight runs go to --jobs
+processes (default: the number of cores), each the same call as a sequential
+run, so the results are identical.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from ..errors import ScenarioError
 
 NAME = "paper"
 HELP = "run the paper's comparison (Table 4) with the Euler and the RK4 plant"
@@ -24,13 +28,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenarios' paths"
     )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs in parallel processes (default: the number of cores; 1 = sequential)",
+    )
 
 
 def scenarios_dir() -> Path:
     """The repository's scenarios/ (next to src/ in an editable install), else ./scenarios."""
     import ppc_cosim
-
-    from ..errors import ScenarioError
 
     candidates = [Path(ppc_cosim.__file__).resolve().parents[2] / "scenarios", Path.cwd() / "scenarios"]
     for folder in candidates:
@@ -50,8 +59,10 @@ def draw_figures(results, out_dir: Path, scenario) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..results import format_table4
-    from ..runner import build_missing_fmus, run_plans
+    import os
+
+    from ..results import format_table4, write_summary
+    from ..runner import build_missing_fmus, run_jobs_parallel, run_plans
     from ..scenario import load_scenario, plan_runs
 
     folder = scenarios_dir()
@@ -60,10 +71,26 @@ def run(args: argparse.Namespace) -> int:
     plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
     out = Path(args.out)
     targets = [out, out / "rk4"]
+    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+    if jobs < 1:
+        raise ScenarioError(f"--jobs = {jobs} is invalid: expected an integer >= 1")
+    if jobs > 1:  # all eight runs share one pool, so both cores stay busy
+        pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
+        flat = run_jobs_parallel(pairs, jobs, label="paper")
+        per_scenario, start = [], 0
+        for runs, target in zip(plans, targets, strict=True):
+            chunk = flat[start : start + len(runs)]
+            start += len(runs)
+            write_summary(target / "summary.csv", [r.summary for r in chunk])
+            per_scenario.append(chunk)
+    else:
+        per_scenario = [
+            run_plans(runs, target, label=scenario.name)
+            for scenario, runs, target in zip(scenarios, plans, targets, strict=True)
+        ]
     tables = []
     failed = []
-    for scenario, plan, target in zip(scenarios, plans, targets, strict=True):
-        results = run_plans(plan, target, label=scenario.name)
+    for scenario, results, target in zip(scenarios, per_scenario, targets, strict=True):
         figures = draw_figures(results, target / "figures", scenario)
         print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(figures)} figures in figures/")
         tables.append(
