@@ -10,13 +10,14 @@ torque held (zero-order hold), by fixed-step RK4 or the paper's explicit Euler.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from .errors import NonFiniteError, ParameterError
-from .params import finite, positive, positive_int, vector
+from .params import all_finite, finite, positive, positive_int, vector
 from .robot import RobotModel
 
 __all__ = ["PlantParameters", "ManipulatorPlant", "PAPER_DISTURBANCE_AMPLITUDE", "INTEGRATORS"]
@@ -155,7 +156,7 @@ class ManipulatorPlant:
 
     def disturbance(self, t: float) -> np.ndarray:
         """tau_d(t) = A sin(w t), N m (Table 2)."""
-        return self._p.amplitude * np.sin(self._p.frequency * t)
+        return self._p.amplitude * math.sin(self._p.frequency * t)
 
     def friction(self, dq: np.ndarray, sign: np.ndarray | None = None) -> np.ndarray:
         """Fr(dq) = coulomb sgn(dq) + viscous dq, N m (Table 2; sgn(0) = 0, eq. 1).
@@ -181,7 +182,7 @@ class ManipulatorPlant:
         a joint speed exceeds ``max_joint_speed``; the state is then unchanged.
         """
         tau = np.asarray(tau, dtype=float)
-        if not np.all(np.isfinite(tau)):
+        if not all_finite(tau):
             bad = ", ".join(f"tau[{i + 1}]" for i in np.flatnonzero(~np.isfinite(tau)))
             raise NonFiniteError(f"input {bad}", t, tau.tolist())
         q, dq = self.q, self.dq
@@ -194,7 +195,9 @@ class ManipulatorPlant:
                 q, dq = q + dt * dq, dq + dt * ddq
             else:
                 q, dq = self._rk4_piecewise(ts, dt, q, dq, tau)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))) or np.any(np.abs(dq) > self._p.max_speed):
+        # |dq_i| <= max_speed is False for a NaN too: one pass tests divergence and non-finite speeds
+        limit = self._p.max_speed
+        if not (all(abs(v) <= limit for v in dq.tolist()) and all_finite(q)):
             raise NonFiniteError(
                 "plant state diverged (non-finite, or |dq| above max_joint_speed ="
                 f" {self._p.max_speed:g} rad/s) in this step; (q, dq)",
@@ -215,14 +218,14 @@ class ManipulatorPlant:
         for _ in range(_MAX_REVERSALS_PER_SUBSTEP):
             sign = np.sign(dq)
             q_new, dq_new = self._rk4(t, remaining, q, dq, tau, sign)
-            crossed = (np.sign(dq_new) != sign) & (sign != 0.0)
-            if not np.any(crossed):
+            moving = sign != 0.0
+            if not ((np.sign(dq_new) != sign) & moving).any():
                 return q_new, dq_new
             lo, hi = 0.0, remaining
             for _ in range(_BISECTIONS):
                 mid = 0.5 * (lo + hi)
                 _, dq_mid = self._rk4(t, mid, q, dq, tau, sign)
-                if np.any((np.sign(dq_mid) != sign) & (sign != 0.0)):
+                if ((np.sign(dq_mid) != sign) & moving).any():
                     hi = mid
                 else:
                     lo = mid
@@ -233,13 +236,20 @@ class ManipulatorPlant:
         return self._rk4(t, remaining, q, dq, tau, np.sign(dq))
 
     def _rk4(self, t, dt, q, dq, tau, sign):
-        a1 = self.acceleration(t, q, dq, tau, sign)
-        q2, dq2 = q + 0.5 * dt * dq, dq + 0.5 * dt * a1
-        a2 = self.acceleration(t + 0.5 * dt, q2, dq2, tau, sign)
-        q3, dq3 = q + 0.5 * dt * dq2, dq + 0.5 * dt * a2
-        a3 = self.acceleration(t + 0.5 * dt, q3, dq3, tau, sign)
+        # acceleration() term by term (the same rounding), with the substep's constants computed once:
+        # ddq = FD(q, dq, (tau - tau_d(t)) - (coulomb sgn + viscous dq))
+        forward_dynamics = self.true_model.forward_dynamics
+        viscous = self._p.viscous
+        coulomb = self._p.coulomb * sign
+        half = 0.5 * dt
+        drive_mid = tau - self.disturbance(t + half)
+        a1 = forward_dynamics(q, dq, tau - self.disturbance(t) - (coulomb + viscous * dq))
+        q2, dq2 = q + half * dq, dq + half * a1
+        a2 = forward_dynamics(q2, dq2, drive_mid - (coulomb + viscous * dq2))
+        q3, dq3 = q + half * dq2, dq + half * a2
+        a3 = forward_dynamics(q3, dq3, drive_mid - (coulomb + viscous * dq3))
         q4, dq4 = q + dt * dq3, dq + dt * a3
-        a4 = self.acceleration(t + dt, q4, dq4, tau, sign)
+        a4 = forward_dynamics(q4, dq4, tau - self.disturbance(t + dt) - (coulomb + viscous * dq4))
         q_new = q + dt / 6.0 * (dq + 2.0 * dq2 + 2.0 * dq3 + dq4)
         dq_new = dq + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         return q_new, dq_new

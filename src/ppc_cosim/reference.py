@@ -117,7 +117,7 @@ class ReferenceTrajectory:
 
     def inverse_kinematics(self, p: np.ndarray) -> np.ndarray:
         """Elbow-up (q3 < 0) joint angles reaching position p, rad."""
-        x, y, z = (float(v) for v in p)
+        x, y, z = np.asarray(p, dtype=float).tolist()
         r = math.hypot(x, y)
         height = z - self.l1
         cos_q3 = (r * r + height * height - self.l2**2 - self.l3**2) / (2.0 * self.l2 * self.l3)

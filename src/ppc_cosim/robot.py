@@ -121,8 +121,8 @@ class RobotModel:
     # --- end-effector kinematics
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector position p = FK(q) in the base frame, m."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.ee_frame_id].translation.copy()
+        pin.forwardKinematics(self.model, self.data, q)  # the joints, then only the end-effector frame
+        return pin.updateFramePlacement(self.model, self.data, self.ee_frame_id).translation.copy()
 
     def ee_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Translational Jacobian J(q) with dp = J dq, shape (3, n), m/rad."""
@@ -132,6 +132,6 @@ class RobotModel:
     def ee_jacobian_dot(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """dJ/dt(q, dq), shape (3, n), so that ddp = J ddq + dJ dq (analytic)."""
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, dq)
-        pin.updateFramePlacements(self.model, self.data)
+        # getFrameJacobianTimeVariation places the frame itself (no updateFramePlacements needed)
         djac = pin.getFrameJacobianTimeVariation(self.model, self.data, self.ee_frame_id, _WORLD_ALIGNED)
         return djac[:3, :].copy()

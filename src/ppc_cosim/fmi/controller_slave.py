@@ -113,8 +113,7 @@ class ControllerSlave(VectorSlave):
             setattr(self, name, np.array(value, dtype=float))
 
     def advance(self, t: float, h: float) -> bool:
-        inputs = [np.array(getattr(self, name), dtype=float) for name in INPUT_NAMES]
-        output = self.law.compute(t, *inputs)
+        output = self.law.compute(t, *(getattr(self, name) for name in INPUT_NAMES))  # compute() copies them
         self.law.advance(h)
         self._publish(output)
         return True

@@ -30,7 +30,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..errors import NonFiniteError, ParameterError
-from ..params import finite, vector
+from ..params import all_finite, finite, vector
 from ..robot import RobotModel
 
 __all__ = [
@@ -159,6 +159,7 @@ class ControlLaw(ABC):
         if not isinstance(self.params, self.parameters_class):
             raise TypeError(f"{type(self).__name__} needs {self.parameters_class.__name__}")
         self._pending: dict[str, Any] | None = None
+        self._input_shape = (len(INPUT_NAMES), robot.n)
         self.reset()
 
     @property
@@ -185,21 +186,30 @@ class ControlLaw(ABC):
         Raises NonFiniteError naming the input (``input q[2]``) if an input is
         NaN or infinite, or ``output tau`` if the torque would be.
         """
-        inputs = {}
-        for name, value in zip(INPUT_NAMES, (q, dq, q_ref, dq_ref, ddq_ref), strict=True):
+        values = (q, dq, q_ref, dq_ref, ddq_ref)
+        try:  # one (5, n) copy and one finiteness test for all inputs; the law never aliases them
+            inputs = np.array(values, dtype=float)
+        except (TypeError, ValueError):  # ragged or not numbers: the per-input check names the culprit
+            inputs = None
+        if inputs is None or inputs.shape != self._input_shape or not all_finite(inputs):
+            inputs = self._checked_inputs(t, values)
+        with np.errstate(all="ignore"):
+            output, pending = self._compute(float(t), *inputs)
+        if not all_finite(output.tau):
+            raise NonFiniteError("output tau", t, output.tau.tolist())
+        self._pending = pending
+        return output
+
+    def _checked_inputs(self, t: float, values: tuple) -> np.ndarray:
+        """The inputs stacked as (5, n); raises naming the first input of a wrong size or not finite."""
+        for name, value in zip(INPUT_NAMES, values, strict=True):
             array = np.asarray(value, dtype=float)
             if array.shape != (self.n,):
                 raise ParameterError(f"input {name}", array.tolist(), f"{self.n} values (one per joint)")
             bad = np.flatnonzero(~np.isfinite(array))
             if bad.size:
                 raise NonFiniteError(f"input {name}[{bad[0] + 1}]", t, array.tolist())
-            inputs[name] = array
-        with np.errstate(all="ignore"):
-            output, pending = self._compute(float(t), **inputs)
-        if not np.all(np.isfinite(output.tau)):
-            raise NonFiniteError("output tau", t, output.tau.tolist())
-        self._pending = pending
-        return output
+        return np.array(values, dtype=float)
 
     def advance(self, h: float) -> None:
         """Integrate the internal states over h (s) with the rates of the last compute (forward Euler)."""

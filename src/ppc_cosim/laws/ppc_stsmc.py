@@ -157,6 +157,11 @@ class PpcStsmc(ControlLaw):
         self.psi_inf = self.joint_vector("psi_inf")
         if np.any(self.psi0 <= self.psi_inf):
             raise ParameterError("psi0", self.params.psi0, "every element > psi_inf")
+        # the time-independent factors of psi, dpsi/dt and d2psi/dt2 (eq. 12)
+        mu = self.params.mu
+        self._gap = self.psi0 - self.psi_inf
+        self._dpsi_gap = -mu * self._gap
+        self._ddpsi_gap = mu**2 * self._gap
         message = self.params.lemma2_message()
         if message is not None:
             warnings.warn(message, GainConditionWarning, stacklevel=2)
@@ -167,23 +172,28 @@ class PpcStsmc(ControlLaw):
 
         ``e`` must lie strictly inside the envelope (-dl psi, du psi).
         """
+        return PerformanceSample(*self._performance(elapsed, e, de))
+
+    def _performance(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The fields of :meth:`performance`, as a tuple in field order."""
         p = self.params
-        gap = self.psi0 - self.psi_inf
         decay = np.exp(-p.mu * elapsed)
-        psi = gap * decay + self.psi_inf
-        dpsi = -p.mu * gap * decay
-        ddpsi = p.mu**2 * gap * decay
+        psi = self._gap * decay + self.psi_inf
+        dpsi = self._dpsi_gap * decay
+        ddpsi = self._ddpsi_gap * decay
         eps = e / psi
         lower = eps + p.dl  # > 0 inside the envelope
         upper = p.du - eps  # > 0 inside the envelope
         s1 = 0.5 * np.log(lower / upper)
         g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
-        xi = g / (2.0 * psi)
+        two_psi = 2.0 * psi
+        psi_sq = psi**2
+        xi = g / two_psi
         theta1 = de - e * dpsi / psi
-        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * dpsi**2 / psi**2
+        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * dpsi**2 / psi_sq
         deps = theta1 / psi  # (de psi - e dpsi) / psi^2
-        dxi = -dpsi / (2.0 * psi**2) * g - deps / (2.0 * psi) * (1.0 / lower**2 - 1.0 / upper**2)
-        return PerformanceSample(psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1)
+        dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * (1.0 / lower**2 - 1.0 / upper**2)
+        return psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1
 
     def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
@@ -192,10 +202,10 @@ class PpcStsmc(ControlLaw):
 
     def _check_envelope(self, t: float, e: np.ndarray, eps: np.ndarray) -> None:
         p = self.params
-        outside = np.flatnonzero(~((eps > -p.dl) & (eps < p.du)))
-        if outside.size == 0:
+        lower, upper = -p.dl, p.du
+        if all(lower < v < upper for v in eps.tolist()):  # False for a NaN too
             return
-        j = int(outside[0])
+        j = int(np.flatnonzero(~((eps > lower) & (eps < upper)))[0])
         if not self.started:
             raise ParameterError(
                 f"psi0[{j + 1}]",
@@ -211,23 +221,23 @@ class PpcStsmc(ControlLaw):
         t0 = self.t0 if self.started else t
         e = q - q_ref
         de = dq - dq_ref
-        perf = self.performance(t - t0, e, de)
-        self._check_envelope(t, e, perf.eps)
-        s2_0 = self.s2_0 if self.started else perf.s2
-        rate = self.surface_rate(perf.s1, perf.s2)
-        S = perf.s2 - s2_0 + self.surface_integral
+        psi, _, _, eps, s1, xi, dxi, theta1, theta2, s2 = self._performance(t - t0, e, de)
+        self._check_envelope(t, e, eps)
+        s2_0 = self.s2_0 if self.started else s2
+        rate = self.surface_rate(s1, s2)
+        S = s2 - s2_0 + self.surface_integral
         phi = self.phi
         reaching = p.a10 * np.sqrt(phi) * sig(S, 0.5) + p.a20 * phi * S + self.reaching_integral
-        acceleration = ddq_ref - perf.theta2 - (perf.dxi * perf.theta1 + rate + reaching) / perf.xi
+        acceleration = ddq_ref - theta2 - (dxi * theta1 + rate + reaching) / xi
         tau = self.computed_torque(q, dq, acceleration)
         pending = {
             "t0": t0,
             "s2_0": s2_0,
             "surface_rate": rate,
             "reaching_rate": p.a30 * phi * np.sign(S) + p.a40 * phi**2 * S,
-            "phi_rate": np.where(np.abs(S) >= p.delta_w, p.eps_phi, 0.0),
+            "phi_rate": p.eps_phi * (np.abs(S) >= p.delta_w),  # eps_phi while |S| >= delta_w, else 0
         }
-        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": perf.psi, "phi": phi.copy()})
+        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": phi.copy()})
         return output, pending
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
