@@ -128,7 +128,7 @@ class _Slot:
 
 
 @contextlib.contextmanager
-def _interrupt_flag() -> Iterator[list[bool]]:
+def interrupt_flag() -> Iterator[list[bool]]:
     """A flag set by the first Ctrl-C (the run then stops at the next chunk); a second one raises."""
     flag = [False]
     if threading.current_thread() is not threading.main_thread():
@@ -238,7 +238,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
             recorder.write(data[flushed:upto])
         flushed = upto
 
-    with _interrupt_flag() as interrupted:
+    with interrupt_flag() as interrupted:
         try:
             offset = 0
             for index, spec in enumerate(plan.instances):

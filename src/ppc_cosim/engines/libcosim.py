@@ -36,9 +36,7 @@ import contextlib
 import ctypes
 import math
 import os
-import signal
 import sys
-import threading
 import time as _time
 import zipfile
 from collections.abc import Iterator
@@ -46,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..master import CHUNK, Outcome, ProgressFn, Recorder
+from ..master import CHUNK, Outcome, ProgressFn, Recorder, interrupt_flag
 from ..scenario import RunPlan, Scenario
 from . import EngineError
 
@@ -110,26 +108,6 @@ def _import_libcosimpy():
     # First, before anything else of libcosim runs: its default output level prints debug noise.
     CosimLogging.log_output_level(CosimLogging.CosimLogLevel.WARNING)
     return CosimLogging
-
-
-@contextlib.contextmanager
-def _interrupt_flag() -> Iterator[list[bool]]:
-    """A flag set by the first Ctrl-C (the run stops after the current chunk); a second one raises."""
-    flag = [False]
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum, frame):
-        if flag[0]:
-            raise KeyboardInterrupt
-        flag[0] = True
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 def _balance_pythonfmu(fmu: Path) -> None:
@@ -312,7 +290,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
             recorder.write(data[rows:available])
         return available
 
-    with _interrupt_flag() as interrupted, _stdout_to_stderr():
+    with interrupt_flag() as interrupted, _stdout_to_stderr():
         k = 0
         while k < n_steps:
             if interrupted[0]:
