@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -201,18 +201,28 @@ def _cell(value: object) -> str:
     return str(value)
 
 
-def write_summary(path: str | Path, rows: Sequence[Mapping[str, object]]) -> Path:
-    """Write summary.csv (SUMMARY_COLUMNS; NaN as an empty cell)."""
+def write_rows_csv(
+    path: str | Path,
+    columns: Sequence[str],
+    rows: Sequence[Mapping[str, object]],
+    cell: Callable[[object], str] = _cell,
+) -> Path:
+    """Write ``rows`` under ``columns`` to a CSV file, atomically (a .part file renamed at the end)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     part = path.with_name(path.name + ".part")
     with part.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(SUMMARY_COLUMNS)
+        writer.writerow(columns)
         for row in rows:
-            writer.writerow([_cell(row.get(key, "")) for key in SUMMARY_COLUMNS])
+            writer.writerow([cell(row.get(key, "")) for key in columns])
     os.replace(part, path)
     return path
+
+
+def write_summary(path: str | Path, rows: Sequence[Mapping[str, object]]) -> Path:
+    """Write summary.csv (SUMMARY_COLUMNS; NaN as an empty cell)."""
+    return write_rows_csv(path, SUMMARY_COLUMNS, rows)
 
 
 def read_summary(path: str | Path) -> list[dict[str, object]]:

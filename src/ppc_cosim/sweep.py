@@ -441,16 +441,9 @@ def format_value(value: object) -> str:
 
 def write_sweep_csv(path: str | Path, rows: Sequence[dict[str, object]], labels: Sequence[str]) -> Path:
     """Write sweep.csv: point, run, the swept values, then SWEEP_METRIC_COLUMNS."""
-    path = Path(path)
-    columns = sweep_columns(labels)
-    part = path.with_name(path.name + ".part")
-    with part.open("w", newline="", encoding="utf-8") as stream:
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([format_value(row.get(key, "")) for key in columns])
-    os.replace(part, path)
-    return path
+    from .results import write_rows_csv
+
+    return write_rows_csv(path, sweep_columns(labels), rows, format_value)
 
 
 _TEXT_COLUMNS = ("run", "status", "message", "algorithm")
