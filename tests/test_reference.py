@@ -7,7 +7,7 @@ import pytest
 
 from ppc_cosim.errors import PpcCosimError, RobotDescriptionError
 from ppc_cosim.paper import PSI0, paper_initial_state
-from ppc_cosim.reference import CartesianPath, ReferenceTrajectory
+from ppc_cosim.reference import CartesianPath, ReferenceTrajectory, inverse_3x3
 
 
 @pytest.fixture(scope="module")
@@ -85,3 +85,38 @@ def test_other_arms_are_refused_by_the_cartesian_reference(robot6):
     """The closed-form IK refuses an arm that is not a 3-joint yaw-pitch-pitch arm, saying why."""
     with pytest.raises(RobotDescriptionError, match="6 joints"):
         ReferenceTrajectory(robot6)
+
+
+def test_adjugate_inverse_matches_lapack():
+    """inverse_3x3 equals numpy's LAPACK inverse to 1e-12 on random well-conditioned matrices."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        matrix = rng.normal(size=(3, 3)) + 3.0 * np.eye(3)
+        np.testing.assert_allclose(inverse_3x3(matrix), np.linalg.inv(matrix), rtol=1e-12, atol=1e-14)
+
+
+def test_adjugate_inverse_refuses_singular_and_non_finite_matrices():
+    """A rank-2 matrix and one with a NaN give None, not a huge or NaN inverse."""
+    singular = np.array([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [0.0, 1.0, 1.0]])
+    assert inverse_3x3(singular) is None
+    assert inverse_3x3(np.array([[np.nan, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])) is None
+
+
+def test_joint_rates_solve_the_jacobian_systems(trajectory, robot):
+    """dq_ref and ddq_ref solve J dq = dp and J ddq = ddp - dJ dq (LAPACK solve) to 1e-12 along the task."""
+    for t in np.linspace(0.0, 20.0, 41):
+        sample = trajectory.sample(t)
+        jac = robot.ee_jacobian(sample.q)
+        _, dp, ddp = trajectory.path.derivatives(t)
+        dq = np.linalg.solve(jac, dp)
+        np.testing.assert_allclose(sample.dq, dq, rtol=1e-12, atol=1e-14)
+        ddq = np.linalg.solve(jac, ddp - robot.ee_jacobian_dot(sample.q, dq) @ dq)
+        np.testing.assert_allclose(sample.ddq, ddq, rtol=1e-12, atol=1e-13)
+
+
+def test_singular_configuration_is_a_clear_error(robot):
+    """A path through the base axis (shoulder singularity, x = y = 0) fails naming the time."""
+    reach = ReferenceTrajectory(robot)
+    on_axis = CartesianPath(x0=0.0, vx=0.0, y0=0.0, ay=0.0, z0=reach.l1 + 0.5 * reach.l2, az=0.0)
+    with pytest.raises(PpcCosimError, match="singular configuration of the arm at t = 0 s"):
+        ReferenceTrajectory(robot, on_axis).sample(0.0)

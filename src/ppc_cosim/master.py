@@ -293,14 +293,14 @@ class _StepError(Exception):
 
 def _gauss_seidel_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
     """Steps k0..k1-1: each instance in order takes its inputs as they stand, steps, publishes."""
-    take = np.take
+    take = values.take  # the ndarray method: np.take adds a Python wrapper per call
     k = k0
     try:
         for k in range(k0, k1):
             t = t0 + k * h
             for s in ordered:
                 if s.n_in:
-                    take(values, s.src, out=s.in_view)
+                    take(s.src, out=s.in_view)
                     status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
                     if status > 1:
                         s.check("fmi2SetReal", status, t)
@@ -311,21 +311,21 @@ def _gauss_seidel_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None
                     status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
                     if status > 1:
                         s.check("fmi2GetReal", status, t + h)
-            take(values, rec_idx, out=record[k + 1])
+            take(rec_idx, out=record[k + 1])
     except _FailureError as failure:
         raise _StepError(k, failure) from None
 
 
 def _jacobi_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
     """Steps k0..k1-1: every instance takes the outputs of t_k, then all step, then all publish."""
-    take = np.take
+    take = values.take  # the ndarray method: np.take adds a Python wrapper per call
     k = k0
     try:
         for k in range(k0, k1):
             t = t0 + k * h
             for s in ordered:
                 if s.n_in:
-                    take(values, s.src, out=s.in_view)
+                    take(s.src, out=s.in_view)
                     status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
                     if status > 1:
                         s.check("fmi2SetReal", status, t)
@@ -338,6 +338,6 @@ def _jacobi_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
                     status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
                     if status > 1:
                         s.check("fmi2GetReal", status, t + h)
-            take(values, rec_idx, out=record[k + 1])
+            take(rec_idx, out=record[k + 1])
     except _FailureError as failure:
         raise _StepError(k, failure) from None

@@ -4,7 +4,8 @@
 
 q_ref by the closed-form elbow-up inverse kinematics of the anthropomorphic
 RRR arm (q3 < 0), dq_ref = J^-1 dp and ddq_ref = J^-1 (ddp - dJ dq_ref), with
-J and dJ analytic (Pinocchio), never finite differences.
+J and dJ analytic (Pinocchio), never finite differences, and J^-1 by its
+adjugate (closed form, like the inverse kinematics).
 """
 
 from __future__ import annotations
@@ -18,7 +19,13 @@ from .errors import PpcCosimError, RobotDescriptionError
 from .params import finite
 from .robot import RobotModel
 
-__all__ = ["CartesianPath", "ReferenceTrajectory", "ReferenceSample", "anthropomorphic_lengths"]
+__all__ = [
+    "CartesianPath",
+    "ReferenceTrajectory",
+    "ReferenceSample",
+    "anthropomorphic_lengths",
+    "inverse_3x3",
+]
 
 
 @dataclass(frozen=True)
@@ -38,35 +45,26 @@ class CartesianPath:
         for name in ("x0", "vx", "y0", "ay", "wy", "z0", "az", "wz"):
             finite(name, getattr(self, name))
 
+    def derivatives(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(p, dp/dt, d2p/dt2) at t: m, m/s, m/s^2 (each sine and cosine evaluated once)."""
+        sin_y, cos_y = math.sin(self.wy * t), math.cos(self.wy * t)
+        sin_z, cos_z = math.sin(self.wz * t), math.cos(self.wz * t)
+        position = np.array([self.x0 + self.vx * t, self.y0 + self.ay * sin_y, self.z0 + self.az * cos_z])
+        velocity = np.array([self.vx, self.ay * self.wy * cos_y, -self.az * self.wz * sin_z])
+        acceleration = np.array([0.0, -self.ay * self.wy**2 * sin_y, -self.az * self.wz**2 * cos_z])
+        return position, velocity, acceleration
+
     def position(self, t: float) -> np.ndarray:
         """p(t), m."""
-        return np.array(
-            [
-                self.x0 + self.vx * t,
-                self.y0 + self.ay * math.sin(self.wy * t),
-                self.z0 + self.az * math.cos(self.wz * t),
-            ]
-        )
+        return self.derivatives(t)[0]
 
     def velocity(self, t: float) -> np.ndarray:
         """dp/dt, m/s."""
-        return np.array(
-            [
-                self.vx,
-                self.ay * self.wy * math.cos(self.wy * t),
-                -self.az * self.wz * math.sin(self.wz * t),
-            ]
-        )
+        return self.derivatives(t)[1]
 
     def acceleration(self, t: float) -> np.ndarray:
         """d2p/dt2, m/s^2."""
-        return np.array(
-            [
-                0.0,
-                -self.ay * self.wy**2 * math.sin(self.wy * t),
-                -self.az * self.wz**2 * math.cos(self.wz * t),
-            ]
-        )
+        return self.derivatives(t)[2]
 
 
 @dataclass(frozen=True)
@@ -78,6 +76,25 @@ class ReferenceSample:
     dq: np.ndarray
     ddq: np.ndarray
     ee: np.ndarray
+
+
+def inverse_3x3(matrix: np.ndarray) -> np.ndarray | None:
+    """The inverse of a 3x3 matrix by its adjugate, adj(A) / det(A).
+
+    Several times cheaper than ``np.linalg.solve`` for one 3x3 system, and
+    one inverse serves both dq_ref and ddq_ref. None if the matrix is
+    singular to working precision (|det| <= 1e-12 max|a_ij|^3) or not finite.
+    """
+    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
+    adjugate = (
+        (e * i - f * h, c * h - b * i, b * f - c * e),
+        (f * g - d * i, a * i - c * g, c * d - a * f),
+        (d * h - e * g, b * g - a * h, a * e - b * d),
+    )
+    det = a * adjugate[0][0] + b * adjugate[1][0] + c * adjugate[2][0]
+    if not math.isfinite(det) or abs(det) <= 1e-12 * max(map(abs, (a, b, c, d, e, f, g, h, i))) ** 3:
+        return None
+    return np.array(adjugate) / det
 
 
 def anthropomorphic_lengths(robot: RobotModel) -> tuple[float, float, float]:
@@ -133,10 +150,15 @@ class ReferenceTrajectory:
 
     def sample(self, t: float) -> ReferenceSample:
         """The reference at time t (s)."""
-        p = self.path.position(t)
+        p, dp, ddp = self.path.derivatives(t)
         q = self.inverse_kinematics(p)
-        jac = self.robot.ee_jacobian(q)
-        dq = np.linalg.solve(jac, self.path.velocity(t))
+        inverse = inverse_3x3(self.robot.ee_jacobian(q))
+        if inverse is None:
+            raise PpcCosimError(
+                f"the reference passes a singular configuration of the arm at t = {t:g} s"
+                f" (q = {q.tolist()} rad: the end-effector Jacobian is singular)"
+            )
+        dq = inverse @ dp
         djac = self.robot.ee_jacobian_dot(q, dq)
-        ddq = np.linalg.solve(jac, self.path.acceleration(t) - djac @ dq)
+        ddq = inverse @ (ddp - djac @ dq)
         return ReferenceSample(t=t, q=q, dq=dq, ddq=ddq, ee=p)

@@ -73,6 +73,46 @@ def test_transformed_error_derivatives_match_finite_differences(law):
     np.testing.assert_allclose(derivative("s2"), eq19, rtol=1e-7)
 
 
+def test_per_joint_floats_match_a_vectorised_numpy_transcription(law):
+    """The per-joint floats equal eqs. 12-19 and the eq. 22 integrand written in numpy, to 1e-13 relative."""
+    p = law.params
+    psi0, psi_inf = np.asarray(p.psi0), p.psi_inf
+    for t in (0.0, 0.37, 2.0, 9.5):
+        e, de, _ = error_trajectory(t)
+        e = e * np.exp(-p.mu * t)
+        psi = (psi0 - psi_inf) * np.exp(-p.mu * t) + psi_inf
+        dpsi = -p.mu * (psi - psi_inf)
+        ddpsi = p.mu**2 * (psi - psi_inf)
+        eps = e / psi
+        s1 = 0.5 * np.log((eps + p.dl) / (p.du - eps))
+        xi = (1.0 / (2.0 * psi)) * (1.0 / (eps + p.dl) - 1.0 / (eps - p.du))
+        theta1 = de - e * dpsi / psi
+        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * dpsi**2 / psi**2
+        deps = theta1 / psi
+        dxi = -dpsi / (2.0 * psi**2) * (1.0 / (eps + p.dl) - 1.0 / (eps - p.du)) + (1.0 / (2.0 * psi)) * (
+            -deps / (eps + p.dl) ** 2 + deps / (eps - p.du) ** 2
+        )
+        sample = law.performance(t, e, de)
+        expected = dict(psi=psi, dpsi=dpsi, ddpsi=ddpsi, eps=eps, s1=s1, xi=xi, dxi=dxi)
+        expected.update(theta1=theta1, theta2=theta2, s2=xi * theta1)
+        # dxi is a difference of terms much larger than itself: compare it to the size of its terms
+        dxi_terms = np.abs(dpsi / (2.0 * psi**2) * (1.0 / (eps + p.dl) - 1.0 / (eps - p.du))) + np.abs(
+            deps / (2.0 * psi) * (1.0 / (eps + p.dl) ** 2 + 1.0 / (eps - p.du) ** 2)
+        )
+        scale = dict(dxi=dxi_terms)
+        for name, value in expected.items():
+            size = scale.get(name, np.abs(value))
+            assert np.all(np.abs(getattr(sample, name) - value) <= 1e-13 * size + 1e-15), (name, t)
+        rate = sig(p.rho1 * (sig(sample.s2, 1.5) + p.rho0 * sample.s1), 1.0 / 3.0)
+        np.testing.assert_allclose(law.surface_rate(sample.s1, sample.s2), rate, rtol=1e-13)
+
+
+def test_performance_outside_the_envelope_is_refused(law):
+    """performance() of an error on or beyond the bound raises ParameterError naming e."""
+    with pytest.raises(ParameterError, match="e"):
+        law.performance(0.0, np.array([0.34, 0.0, 0.0]), np.zeros(3))
+
+
 def test_performance_function_and_transformation_of_eqs_12_and_17(law):
     """psi(0) = psi0, psi -> psi_inf, and s1 inverts sigma(s1) of eq. 16: eps = tanh(s1) for dl = du = 1."""
     zero = np.zeros(3)

@@ -50,6 +50,10 @@ class VectorSlave(Fmi2Slave):
         self.failed = False
         self.failure = ""
         self.phase = "instantiated"
+        self._slots: dict[int, tuple[str, int]] = {}  # value reference -> (vector attribute, index)
+        self._settable: set[int] = set()
+        self._get_plans: dict[tuple[int, ...], tuple[tuple[str, int, int], ...] | None] = {}
+        self._set_plans: dict[tuple[int, ...], tuple[tuple[str, int, int], ...] | None] = {}
 
     # --- variable registration -------------------------------------------------
     def _register(self, var, unit: str | None) -> None:
@@ -84,6 +88,9 @@ class VectorSlave(Fmi2Slave):
                 **attrs,
             )
             self._register(var, unit)
+            self._slots[var.value_reference] = (name, i)
+            if setter is not None:
+                self._settable.add(var.value_reference)
 
     def scalar(self, name: str, kind: str, unit: str | None, description: str, type_: str = "real") -> None:
         """Register the attribute ``self.<name>`` as one scalar variable."""
@@ -101,6 +108,52 @@ class VectorSlave(Fmi2Slave):
     def _set_item(self, name: str, index: int, value: float) -> None:
         array = getattr(self, name)
         array[index] = value
+
+    # --- fast transfer of vector variables (pythonfmu calls these once per fmi2Get/SetReal)
+    def _plan(self, vrs: tuple[int, ...], allowed) -> tuple[tuple[str, int, int], ...] | None:
+        """``vrs`` as runs (attribute, first index, last index + 1) of consecutive elements.
+
+        None if a value reference is not an element of a vector variable in ``allowed``
+        (then pythonfmu's per-variable path handles it, errors included).
+        """
+        runs: list[list] = []
+        for vr in vrs:
+            if vr not in allowed:
+                return None
+            name, index = self._slots[vr]
+            if runs and runs[-1][0] == name and runs[-1][2] == index:
+                runs[-1][2] = index + 1
+            else:
+                runs.append([name, index, index + 1])
+        return tuple((name, start, stop) for name, start, stop in runs)
+
+    def get_real(self, vrs):
+        """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
+        key = tuple(vrs)
+        plan = self._get_plans.get(key, ())
+        if plan == ():
+            plan = self._get_plans[key] = self._plan(key, self._slots)
+        if plan is None:
+            return super().get_real(vrs)
+        values: list[float] = []
+        for name, start, stop in plan:
+            values += getattr(self, name)[start:stop].tolist()
+        return values
+
+    def set_real(self, vrs, values):
+        """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
+        key = tuple(vrs)
+        plan = self._set_plans.get(key, ())
+        if plan == ():
+            plan = self._set_plans[key] = self._plan(key, self._settable)
+        if plan is None:
+            return super().set_real(vrs, values)
+        offset = 0
+        for name, start, stop in plan:
+            end = offset + stop - start
+            getattr(self, name)[start:stop] = values[offset:end]
+            offset = end
+        return None
 
     def to_xml(self, model_options=None):
         """pythonfmu's model description plus units and a complete ModelStructure."""

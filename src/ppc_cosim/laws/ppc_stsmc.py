@@ -24,13 +24,14 @@ eq. 26 term by term.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, PrescribedPerformanceError
+from ..errors import NonFiniteError, ParameterError, PrescribedPerformanceError
 from ..params import finite, positive
 from .common import (
     ControlLaw,
@@ -39,7 +40,6 @@ from .common import (
     OutputSpec,
     check_elements,
     parameter,
-    sig,
 )
 
 __all__ = ["PpcStsmcParameters", "PpcStsmc", "PerformanceSample", "lemma2_sides"]
@@ -48,6 +48,21 @@ __all__ = ["PpcStsmcParameters", "PpcStsmc", "PerformanceSample", "lemma2_sides"
 def lemma2_sides(a10: float, a20: float, a30: float, a40: float) -> tuple[float, float]:
     """Both sides of Lemma 2's gain condition, eq. 8: 4 a30 a40 >= (8 a30 + 9 a10^2) a20^2."""
     return 4.0 * a30 * a40, (8.0 * a30 + 9.0 * a10**2) * a20**2
+
+
+def _sgn(x: float) -> float:
+    """sgn(x) of eq. 1 for one number: 1, -1, or x itself for 0 and NaN."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x
+
+
+def _sig(x: float, exponent: float) -> float:
+    """sig(x)^a = |x|^a sgn(x) of eq. 2 for one number (as :func:`~ppc_cosim.laws.common.sig`)."""
+    return _sgn(x) * abs(x) ** exponent
+
+
+def _pairs(a, b):
+    """The elements of two per-joint vectors as pairs of floats."""
+    return zip(np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist(), strict=True)
 
 
 @dataclass(frozen=True)
@@ -159,9 +174,11 @@ class PpcStsmc(ControlLaw):
             raise ParameterError("psi0", self.params.psi0, "every element > psi_inf")
         # the time-independent factors of psi, dpsi/dt and d2psi/dt2 (eq. 12)
         mu = self.params.mu
-        self._gap = self.psi0 - self.psi_inf
-        self._dpsi_gap = -mu * self._gap
-        self._ddpsi_gap = mu**2 * self._gap
+        self._gap_vector = self.psi0 - self.psi_inf
+        self._gap = self._gap_vector.tolist()
+        self._psi_inf = self.psi_inf.tolist()
+        self._dpsi_gap = (-mu * self._gap_vector).tolist()
+        self._ddpsi_gap = (mu**2 * self._gap_vector).tolist()
         message = self.params.lemma2_message()
         if message is not None:
             warnings.warn(message, GainConditionWarning, stacklevel=2)
@@ -170,37 +187,49 @@ class PpcStsmc(ControlLaw):
     def performance(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> PerformanceSample:
         """psi and its derivatives, eps, s1, xi, dxi/dt, theta1, theta2 and s2 at ``elapsed`` s.
 
-        ``e`` must lie strictly inside the envelope (-dl psi, du psi).
+        ``e`` must lie strictly inside the envelope (-dl psi, du psi) (else ParameterError).
         """
-        return PerformanceSample(*self._performance(elapsed, e, de))
+        decay = math.exp(-self.params.mu * elapsed)
+        joints = [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
+        if any(sample is None for sample in joints):
+            raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
+        return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
-    def _performance(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, ...]:
-        """The fields of :meth:`performance`, as a tuple in field order."""
+    def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...] | None:
+        """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), or None outside the envelope.
+
+        Plain floats: for a few joints this is several times cheaper than numpy on 3-vectors.
+        """
         p = self.params
-        decay = np.exp(-p.mu * elapsed)
-        psi = self._gap * decay + self.psi_inf
-        dpsi = self._dpsi_gap * decay
-        ddpsi = self._ddpsi_gap * decay
+        psi = self._gap[j] * decay + self._psi_inf[j]
+        dpsi = self._dpsi_gap[j] * decay
+        ddpsi = self._ddpsi_gap[j] * decay
         eps = e / psi
         lower = eps + p.dl  # > 0 inside the envelope
         upper = p.du - eps  # > 0 inside the envelope
-        s1 = 0.5 * np.log(lower / upper)
+        if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
+            return None
+        s1 = 0.5 * math.log(lower / upper)
         g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
         two_psi = 2.0 * psi
-        psi_sq = psi**2
+        psi_sq = psi * psi
         xi = g / two_psi
         theta1 = de - e * dpsi / psi
-        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * dpsi**2 / psi_sq
+        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * (dpsi * dpsi) / psi_sq
         deps = theta1 / psi  # (de psi - e dpsi) / psi^2
-        dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * (1.0 / lower**2 - 1.0 / upper**2)
+        dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * (1.0 / (lower * lower) - 1.0 / (upper * upper))
         return psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1
 
     def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
+        return np.array([self._joint_surface_rate(a, b) for a, b in _pairs(s1, s2)])
+
+    def _joint_surface_rate(self, s1: float, s2: float) -> float:
         p = self.params
-        return sig(p.rho1 * (sig(s2, 1.5) + p.rho0 * s1), 1.0 / 3.0)
+        return _sig(p.rho1 * (_sig(s2, 1.5) + p.rho0 * s1), 1.0 / 3.0)
 
     def _check_envelope(self, t: float, e: np.ndarray, eps: np.ndarray) -> None:
+        """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
         p = self.params
         lower, upper = -p.dl, p.du
         if all(lower < v < upper for v in eps.tolist()):  # False for a NaN too
@@ -221,23 +250,55 @@ class PpcStsmc(ControlLaw):
         t0 = self.t0 if self.started else t
         e = q - q_ref
         de = dq - dq_ref
-        psi, _, _, eps, s1, xi, dxi, theta1, theta2, s2 = self._performance(t - t0, e, de)
-        self._check_envelope(t, e, eps)
-        s2_0 = self.s2_0 if self.started else s2
-        rate = self.surface_rate(s1, s2)
-        S = s2 - s2_0 + self.surface_integral
-        phi = self.phi
-        reaching = p.a10 * np.sqrt(phi) * sig(S, 0.5) + p.a20 * phi * S + self.reaching_integral
-        acceleration = ddq_ref - theta2 - (dxi * theta1 + rate + reaching) / xi
+        decay = math.exp(-p.mu * (t - t0))
+        joints = [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
+        if any(sample is None for sample in joints):
+            self._check_envelope(t, e, e / (self._gap_vector * decay + self.psi_inf))
+        s2_0 = self.s2_0.tolist() if self.started else [sample[9] for sample in joints]
+        per_joint = zip(
+            joints,
+            s2_0,
+            self.surface_integral.tolist(),
+            self.reaching_integral.tolist(),
+            self.phi.tolist(),
+            ddq_ref.tolist(),
+            strict=True,
+        )
+        columns = []
+        try:
+            for (
+                psi,
+                _,
+                _,
+                _,
+                s1,
+                xi,
+                dxi,
+                theta1,
+                theta2,
+                s2,
+            ), s2_start, surface, reaching, phi, ddq in per_joint:
+                rate = self._joint_surface_rate(s1, s2)
+                S = s2 - s2_start + surface
+                u_r = p.a10 * math.sqrt(phi) * (_sgn(S) * math.sqrt(abs(S))) + p.a20 * phi * S + reaching
+                acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
+                reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
+                phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eq. 6
+                columns.append((acceleration, S, psi, rate, reaching_rate, phi_rate))
+        except OverflowError:
+            raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
+        acceleration, S, psi, rate, reaching_rate, phi_rate = (
+            np.array(c) for c in zip(*columns, strict=True)
+        )
         tau = self.computed_torque(q, dq, acceleration)
         pending = {
             "t0": t0,
             "s2_0": s2_0,
             "surface_rate": rate,
-            "reaching_rate": p.a30 * phi * np.sign(S) + p.a40 * phi**2 * S,
-            "phi_rate": p.eps_phi * (np.abs(S) >= p.delta_w),  # eps_phi while |S| >= delta_w, else 0
+            "reaching_rate": reaching_rate,
+            "phi_rate": phi_rate,
         }
-        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": phi.copy()})
+        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": self.phi.copy()})
         return output, pending
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:

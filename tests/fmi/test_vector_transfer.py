@@ -1,0 +1,61 @@
+"""The slaves' vector fast path of fmi2GetReal/fmi2SetReal against pythonfmu's per-variable path."""
+
+from __future__ import annotations
+
+import random
+import shutil
+
+import numpy as np
+import pytest
+from pythonfmu import Fmi2Slave
+
+from controller_fmu.ppc_stsmc_slave import PPC_STSMC
+from plant_fmu.manipulator_slave import Manipulator
+from ppc_cosim.fmi.slave import ROBOT_RESOURCE
+from ppc_cosim.robots import PAPER_URDF
+
+
+@pytest.fixture(params=[PPC_STSMC, Manipulator], ids=["PPC_STSMC", "Manipulator"])
+def slave(request, tmp_path):
+    """A slave instantiated in Python, with the paper's robot as its resource."""
+    shutil.copy(PAPER_URDF, tmp_path / ROBOT_RESOURCE)
+    return request.param(instance_name="transfer", resources=str(tmp_path))
+
+
+def real_vrs(slave) -> list[int]:
+    """Value references of every Real variable of the slave."""
+    return [vr for vr, var in slave.vars.items() if type(var).__name__ == "Real"]
+
+
+def test_get_real_returns_what_the_per_variable_getters_return(slave):
+    """Any order and subset of the Real variables, repeated (cached plans), reads as pythonfmu's path."""
+    rng = random.Random(1)
+    vrs = real_vrs(slave)
+    for name in ("tau", "q", "dq"):
+        if hasattr(slave, name):
+            getattr(slave, name)[:] = np.arange(1.0, 4.0) * 0.1
+    for _ in range(50):
+        subset = rng.sample(vrs, rng.randint(1, len(vrs)))
+        expected = Fmi2Slave.get_real(slave, subset)
+        assert slave.get_real(subset) == expected
+        assert slave.get_real(subset) == expected
+
+
+def test_set_real_writes_what_the_per_variable_setters_write(slave):
+    """Setting inputs and parameters in any order leaves the same attribute values as pythonfmu's path."""
+    rng = random.Random(2)
+    settable = [vr for vr in real_vrs(slave) if slave.vars[vr].setter is not None]
+    for _ in range(30):
+        subset = rng.sample(settable, rng.randint(1, len(settable)))
+        values = [rng.uniform(-1.0, 1.0) for _ in subset]
+        slave.set_real(subset, values)
+        assert Fmi2Slave.get_real(slave, subset) == values
+
+
+def test_setting_an_output_keeps_pythonfmus_refusal(slave):
+    """An output (no setter) is left to pythonfmu's per-variable path, which refuses it."""
+    output = next(vr for vr in real_vrs(slave) if slave.vars[vr].setter is None)
+    before = Fmi2Slave.get_real(slave, [output])
+    with pytest.raises(TypeError):
+        slave.set_real([output], [123.0])
+    assert Fmi2Slave.get_real(slave, [output]) == before
