@@ -146,8 +146,8 @@ def test_fmpy_simulate_ssp_runs_the_exported_system(controller, paper_scenario, 
 def test_libcosim_imports_the_ssp_and_matches_the_jacobi_run(paper_scenario, tmp_path):
     """libcosim (a second SSP tool) runs the exported paper SSP, Euler plant included, as the Jacobi master.
 
-    Measured at h = 2^-9 s (both clocks exact): 5.7e-14 N m in tau over 2 s, not bit for bit,
-    because libcosim's SSP import also applies the FMUs' model-description start values.
+    Measured over 2 s on 2026-12-15: identical at h = 2^-9 s (both clocks exact), 1.9e-12 N m in
+    tau at 1 ms; the test keeps the 1e-9 bound (docs/other-tools.md, SSP).
     """
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution

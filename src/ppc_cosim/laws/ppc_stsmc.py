@@ -56,8 +56,8 @@ def _sgn(x: float) -> float:
 
 
 def _sig(x: float, exponent: float) -> float:
-    """sig(x)^a = |x|^a sgn(x) of eq. 2 for one number (as :func:`~ppc_cosim.laws.common.sig`)."""
-    return _sgn(x) * abs(x) ** exponent
+    """sig(x)^a = |x|^a sgn(x) of eq. 2 for one number and a > 0 (sig(0) = 0; NaN stays NaN)."""
+    return math.copysign(abs(x) ** exponent, x)
 
 
 def _pairs(a, b):
@@ -280,7 +280,9 @@ class PpcStsmc(ControlLaw):
             ), s2_start, surface, reaching, phi, ddq in per_joint:
                 rate = self._joint_surface_rate(s1, s2)
                 S = s2 - s2_start + surface
-                u_r = p.a10 * math.sqrt(phi) * (_sgn(S) * math.sqrt(abs(S))) + p.a20 * phi * S + reaching
+                u_r = (
+                    p.a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + p.a20 * phi * S + reaching
+                )
                 acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
                 reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
                 phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eq. 6
