@@ -123,13 +123,16 @@ def run_jobs_parallel(
     engine: str = "fmpy",
     label: str = "",
     show_progress: bool = True,
+    on_result: Callable[[int, RunResult], None] | None = None,
 ) -> list[RunResult]:
     """Run (plan, out_dir) jobs in ``workers`` processes; results in the jobs' order.
 
     Each run is the same :func:`run_one` call as in a sequential run, in a fresh
     spawned process (one interpreter per FMU set: pythonfmu FMUs run Python
     in-process), so the results are identical to sequential ones. A progress
-    line is printed as each run ends. The caller writes the summaries.
+    line is printed as each run ends, and ``on_result(job index, result)`` is
+    called in this process (while the other runs go on). The caller writes the
+    summaries.
     """
     import multiprocessing
     import time
@@ -158,6 +161,8 @@ def run_jobs_parallel(
                         file=stream,
                         flush=True,
                     )
+                if on_result is not None:
+                    on_result(index, result)
         except KeyboardInterrupt:
             for future in futures:
                 future.cancel()

@@ -6,7 +6,8 @@ TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 (RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
 measured ones. Missing FMUs are built first. The eight runs go to --jobs
 processes (default: the number of cores), each the same call as a sequential
-run, so the results are identical.
+run, so the results are identical; a scenario's figures are drawn as soon as
+its last run ends, while the other scenario's runs go on.
 """
 
 from __future__ import annotations
@@ -74,15 +75,25 @@ def run(args: argparse.Namespace) -> int:
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise ScenarioError(f"--jobs = {jobs} is invalid: expected an integer >= 1")
+    figures: dict[int, list[Path]] = {}
     if jobs > 1:  # all eight runs share one pool, so both cores stay busy
         pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
-        flat = run_jobs_parallel(pairs, jobs, label="paper")
-        per_scenario, start = [], 0
-        for runs, target in zip(plans, targets, strict=True):
-            chunk = flat[start : start + len(runs)]
-            start += len(runs)
-            write_summary(target / "summary.csv", [r.summary for r in chunk])
-            per_scenario.append(chunk)
+        owner = [k for k, runs in enumerate(plans) for _ in runs]
+        remaining = [len(runs) for runs in plans]
+        finished: dict[int, object] = {}
+
+        def scenario_done(index: int, result) -> None:
+            """Summary and figures of a scenario as soon as its last run ends (the other runs go on)."""
+            finished[index] = result
+            k = owner[index]
+            remaining[k] -= 1
+            if remaining[k] == 0:
+                chunk = [finished[i] for i, o in enumerate(owner) if o == k]
+                write_summary(targets[k] / "summary.csv", [r.summary for r in chunk])
+                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k])
+
+        flat = run_jobs_parallel(pairs, jobs, label="paper", on_result=scenario_done)
+        per_scenario = [[r for r, o in zip(flat, owner, strict=True) if o == k] for k in range(len(plans))]
     else:
         per_scenario = [
             run_plans(runs, target, label=scenario.name)
@@ -90,9 +101,9 @@ def run(args: argparse.Namespace) -> int:
         ]
     tables = []
     failed = []
-    for scenario, results, target in zip(scenarios, per_scenario, targets, strict=True):
-        figures = draw_figures(results, target / "figures", scenario)
-        print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(figures)} figures in figures/")
+    for k, (scenario, results, target) in enumerate(zip(scenarios, per_scenario, targets, strict=True)):
+        drawn = figures[k] if k in figures else draw_figures(results, target / "figures", scenario)
+        print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(drawn)} figures in figures/")
         tables.append(
             format_table4(
                 [r.summary for r in results],

@@ -113,15 +113,15 @@ class ControllerSlave(VectorSlave):
             setattr(self, name, np.array(value, dtype=float))
 
     def advance(self, t: float, h: float) -> bool:
-        output = self.law.compute(t, *(getattr(self, name) for name in INPUT_NAMES))  # compute() copies them
+        output = self.law.compute(t, self.q, self.dq, self.q_ref, self.dq_ref, self.ddq_ref)  # copied there
         self.law.advance(h)
         self._publish(output)
         return True
 
     def _publish(self, output: ControlOutput) -> None:
         self.tau, self.e, self.S = output.tau, output.e, output.S
-        for name, value in output.extras.items():
-            setattr(self, name, np.array(value, dtype=float))
+        for name, value in output.extras.items():  # the law returns fresh arrays: no copy needed
+            setattr(self, name, np.asarray(value, dtype=float))
 
     def model_state(self) -> dict:
         return {

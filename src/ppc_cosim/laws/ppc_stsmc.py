@@ -304,9 +304,10 @@ class PpcStsmc(ControlLaw):
         return output, pending
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
-        self.started = True
-        self.t0 = float(pending["t0"])
-        self.s2_0 = np.array(pending["s2_0"])
+        if not self.started:  # t0 and s2(0) are those of the first sample
+            self.t0 = float(pending["t0"])
+            self.s2_0 = np.array(pending["s2_0"])
+            self.started = True
         self.surface_integral = self.surface_integral + h * pending["surface_rate"]
         self.reaching_integral = self.reaching_integral + h * pending["reaching_rate"]
         self.phi = np.minimum(self.phi + h * pending["phi_rate"], self.params.phi_max)
