@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ppc_cosim import metrics
-from ppc_cosim.errors import ParameterError, PrescribedPerformanceError
+from ppc_cosim.errors import NonFiniteError, ParameterError, PrescribedPerformanceError
 from ppc_cosim.laws import GainConditionWarning, PpcStsmc, PpcStsmcParameters, sig
 from ppc_cosim.paper import PSI0
 from ppc_cosim.plant import PlantParameters
@@ -273,3 +273,12 @@ def test_phi_max_bounds_the_adaptive_gain(make_law, reference, paper_start):
         law.compute(1e-3, q0, dq0, sample.q, sample.dq, sample.ddq)
         law.advance(0.005)
     np.testing.assert_allclose(law.phi, [1.02, 1.02, 1.02])
+
+
+def test_overflowing_float_arithmetic_is_a_non_finite_torque(law, reference):
+    """A finite but huge joint speed (1e250 rad/s) overflows sig(s2)^(3/2): NonFiniteError("output tau")."""
+    sample = reference.sample(0.0)
+    dq = sample.dq + np.array([1e250, 0.0, 0.0])
+    with pytest.raises(NonFiniteError, match="output tau") as info:
+        law.compute(0.0, sample.q, dq, sample.q, sample.dq, sample.ddq)
+    assert info.value.what == "output tau" and info.value.time == 0.0

@@ -264,29 +264,8 @@ class PpcStsmc(ControlLaw):
             ddq_ref.tolist(),
             strict=True,
         )
-        columns = []
         try:
-            for (
-                psi,
-                _,
-                _,
-                _,
-                s1,
-                xi,
-                dxi,
-                theta1,
-                theta2,
-                s2,
-            ), s2_start, surface, reaching, phi, ddq in per_joint:
-                rate = self._joint_surface_rate(s1, s2)
-                S = s2 - s2_start + surface
-                u_r = (
-                    p.a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + p.a20 * phi * S + reaching
-                )
-                acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
-                reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
-                phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eq. 6
-                columns.append((acceleration, S, psi, rate, reaching_rate, phi_rate))
+            columns = [self._joint_reaching(*args) for args in per_joint]
         except OverflowError:
             raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
         acceleration, S, psi, rate, reaching_rate, phi_rate = (
@@ -302,6 +281,30 @@ class PpcStsmc(ControlLaw):
         }
         output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": self.phi.copy()})
         return output, pending
+
+    def _joint_reaching(
+        self,
+        sample: tuple[float, ...],
+        s2_start: float,
+        surface: float,
+        reaching: float,
+        phi: float,
+        ddq: float,
+    ) -> tuple[float, ...]:
+        """One joint's commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
+
+        ``sample`` is the joint's :meth:`_joint_performance`; returns (acceleration, S, psi, the
+        eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
+        """
+        p = self.params
+        psi, _, _, _, s1, xi, dxi, theta1, theta2, s2 = sample
+        rate = self._joint_surface_rate(s1, s2)
+        S = s2 - s2_start + surface
+        u_r = p.a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + p.a20 * phi * S + reaching
+        acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
+        reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
+        phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eps_phi while |S| >= delta_w
+        return acceleration, S, psi, rate, reaching_rate, phi_rate
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
         if not self.started:  # t0 and s2(0) are those of the first sample
