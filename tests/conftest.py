@@ -44,30 +44,3 @@ def _pin_fmpy_logger():
     from ppc_cosim.fmu_loader import pin_logger
 
     pin_logger()
-
-
-_EXIT_STATUS: list[int] = []
-
-
-def pytest_sessionfinish(session, exitstatus):
-    """Remember the session's exit status for pytest_unconfigure."""
-    _EXIT_STATUS.append(int(exitstatus))
-
-
-def pytest_unconfigure(config):
-    """End the test process without interpreter finalisation (known issue, docs/known-issues.md).
-
-    After a full session (hundreds of pythonfmu instances of a dozen FMU kinds,
-    libcosim and FMPy's container in one process) CPython's final garbage
-    collection of module dictionaries hits a heap corruption ("corrupted
-    double-linked list", SIGABRT) that every test before it did not see. The
-    results and the summary are complete at this point; the exit status is
-    pytest's. Set PPC_COSIM_TEST_FINALIZE=1 to finalise normally and reproduce.
-    """
-    import os
-    import sys
-
-    if _EXIT_STATUS and os.environ.get("PPC_COSIM_TEST_FINALIZE") != "1":
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(_EXIT_STATUS[-1])

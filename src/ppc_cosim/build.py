@@ -12,8 +12,8 @@ two problems of pythonfmu 0.7.0's binary:
 - its ``findClass`` releases a reference to the module's globals that it
   never took (``Py_DECREF`` of the borrowed ``PyModule_GetDict``) at every
   fmi2Instantiate, so after a few instances of one FMU in a process the
-  dict is freed and the process crashes; the entry module keeps one
-  reference per instantiation, which balances it;
+  dict is freed and the process crashes; the entry module adds one
+  unowned reference (Py_IncRef) per instantiation, which balances it;
 - on Linux the build makes the FMUs loadable by a plain C host (see
   docs/other-tools.md): the binary does not link libpython, so a host that
   dlopens it fails with ``undefined symbol: _Py_NoneStruct``. With the PyPI
@@ -84,8 +84,13 @@ ENTRY_TEMPLATE = '''\
 pythonfmu imports the module named in slavemodule.txt: this one; then, at
 every fmi2Instantiate, its findClass executes this file again with this
 module's globals and afterwards releases one reference to them that it never
-took (pythonfmu 0.7.0). _BALANCE keeps one reference per execution, so the
-globals are not freed after a few instances (which crashed the process).
+took (pythonfmu 0.7.0). Every execution after the import therefore adds one
+reference that no object owns (Py_IncRef), so the globals' count stays true:
+without it they are freed after a few instances (which crashed the process).
+The reference must not be held by a container: a list of the globals kept in
+the globals (an earlier version) makes the garbage collector count those
+references as internal, and at interpreter exit the globals were freed
+before their module was cleared (a crash in Py_Finalize).
 
 Python's extension modules (numpy, pinocchio, most of the standard library) do not
 link libpython; they take its symbols from the process's global scope. A C
@@ -123,9 +128,17 @@ def _make_libpython_global():
         sys.setdlopenflags(flags)
 
 
-_BALANCE = globals().setdefault("_BALANCE", [])
-_BALANCE.append(globals())
+def _balance_pythonfmu_decref():
+    executions = globals().get("_EXECUTIONS", 0)
+    globals()["_EXECUTIONS"] = executions + 1
+    if executions:  # a findClass execution: pythonfmu releases one reference it never took
+        import ctypes
+
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
+
+
 _make_libpython_global()
+_balance_pythonfmu_decref()
 from {module} import {cls}  # noqa: E402, F401
 '''
 """Text of ``resources/<script>_entry.py`` (formatted with model, module and cls)."""

@@ -290,7 +290,18 @@ class LoadedFMU:
         shutil.rmtree(self._unzip_dir, ignore_errors=True)
 
 
-_PYTHONFMU_KEEPALIVE: list[dict] = []
+ENTRY_MARKER = "_EXECUTIONS"
+"""Name the package's FMU entry modules define in their globals (they balance pythonfmu themselves)."""
+
+
+def hold_stolen_reference(obj: object) -> None:
+    """Add one reference to ``obj`` that no object owns (Py_IncRef), for one that was stolen.
+
+    Not a list of keep-alive references: the garbage collector would count those as
+    references between collectable objects, and at interpreter exit it freed the
+    globals before their module was cleared (a crash in Py_Finalize).
+    """
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
 
 def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
@@ -302,16 +313,16 @@ def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
     instantiations in one process the dict is freed while the module still
     uses it, and the process crashes (segfault or "module ... has no
     attribute ..."). Holding one extra reference per instantiation restores
-    the balance. The package's own FMUs balance it themselves (their entry
-    module keeps ``_BALANCE``, see build.py); FMUs that are not pythonfmu's
-    have no slavemodule.txt.
+    the balance (:func:`hold_stolen_reference`). The package's own FMUs
+    balance it themselves (their entry module, see build.py); FMUs that are
+    not pythonfmu's have no slavemodule.txt.
     """
     marker = unzip_dir / "resources" / "slavemodule.txt"
     if not marker.is_file():
         return
     module = sys.modules.get(marker.read_text(encoding="utf-8").strip())
-    if module is not None and "_BALANCE" not in module.__dict__:
-        _PYTHONFMU_KEEPALIVE.append(module.__dict__)
+    if module is not None and ENTRY_MARKER not in module.__dict__:
+        hold_stolen_reference(module.__dict__)
 
 
 _SINKS: dict[int, LoadedFMU] = {}

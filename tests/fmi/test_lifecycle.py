@@ -179,3 +179,24 @@ def test_200_instantiate_run_free_cycles_keep_memory_bounded(built_fmus):
             if cycle in (19, 199):
                 samples[cycle] = resident_mib()
     assert samples[199] - samples[19] < 8.0, samples
+
+
+def test_entry_module_globals_keep_the_garbage_collectors_invariant(built_fmus):
+    """After repeated instantiations, tracked objects hold no more references to an entry module's globals
+    than its reference count: pythonfmu's stolen reference is balanced by an unowned one, not by a list."""
+    import gc
+    import sys
+
+    for _ in range(5):
+        open_fmu(built_fmus["Manipulator"], "refcount").close()
+    entries = {name: module for name, module in sys.modules.items() if name.endswith("_slave_entry")}
+    assert "manipulator_slave_entry" in entries
+    for name, module in entries.items():
+        assert module.__dict__["_EXECUTIONS"] >= 1
+        globals_ = module.__dict__
+        held_by_tracked = 0
+        for holder in gc.get_referrers(globals_):
+            for target in gc.get_referents(holder):
+                held_by_tracked += target is globals_
+        # the collector requires count - references from tracked objects >= 0 (getrefcount adds its argument)
+        assert held_by_tracked <= sys.getrefcount(globals_) - 1, name

@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fmu_loader import ENTRY_MARKER, hold_stolen_reference
 from ..master import CHUNK, Outcome, ProgressFn, Recorder, interrupt_flag
 from ..scenario import RunPlan, Scenario
 from . import EngineError
@@ -55,8 +56,6 @@ NANOSECONDS = 1_000_000_000
 
 _BUFFER = 4 * CHUNK
 """Samples kept per observed variable (read after every chunk of steps)."""
-
-_KEEPALIVE: list[dict] = []
 
 
 def _ns(seconds: float, what: str, where: str) -> int:
@@ -113,9 +112,9 @@ def _import_libcosimpy():
 def _balance_pythonfmu(fmu: Path) -> None:
     """Balance pythonfmu 0.7.0's extra Py_DECREF of the slave module's globals per fmi2Instantiate.
 
-    The package's own FMUs do it in their entry module (``_BALANCE``, see
-    build.py); for other pythonfmu FMUs loaded into this process, keep one
-    reference here (the same as :mod:`ppc_cosim.fmu_loader` does for FMPy).
+    The package's own FMUs do it in their entry module (see build.py); for
+    other pythonfmu FMUs loaded into this process, add the reference here (as
+    :mod:`ppc_cosim.fmu_loader` does for FMPy).
     """
     try:
         with zipfile.ZipFile(fmu) as archive:
@@ -123,8 +122,8 @@ def _balance_pythonfmu(fmu: Path) -> None:
     except (KeyError, OSError, zipfile.BadZipFile):
         return
     module = sys.modules.get(name)
-    if module is not None and "_BALANCE" not in module.__dict__:
-        _KEEPALIVE.append(module.__dict__)
+    if module is not None and ENTRY_MARKER not in module.__dict__:
+        hold_stolen_reference(module.__dict__)
 
 
 @contextlib.contextmanager
