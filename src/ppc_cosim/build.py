@@ -48,6 +48,7 @@ from .robots import PAPER_URDF
 
 __all__ = [
     "ENTRY_TEMPLATE",
+    "ENTRY_MARKER",
     "FmuRecipe",
     "LibpythonWarning",
     "RECIPES",
@@ -129,8 +130,8 @@ def _make_libpython_global():
 
 
 def _balance_pythonfmu_decref():
-    executions = globals().get("_EXECUTIONS", 0)
-    globals()["_EXECUTIONS"] = executions + 1
+    executions = globals().get("{marker}", 0)
+    globals()["{marker}"] = executions + 1
     if executions:  # a findClass execution: pythonfmu releases one reference it never took
         import ctypes
 
@@ -141,7 +142,10 @@ _make_libpython_global()
 _balance_pythonfmu_decref()
 from {module} import {cls}  # noqa: E402, F401
 '''
-"""Text of ``resources/<script>_entry.py`` (formatted with model, module and cls)."""
+"""Text of ``resources/<script>_entry.py`` (formatted with model, module, cls and marker)."""
+
+ENTRY_MARKER = "_EXECUTIONS"
+"""Name the entry modules define in their globals: they balance pythonfmu themselves."""
 
 
 class LibpythonWarning(UserWarning):
@@ -225,7 +229,7 @@ def _finish_fmu(fmu: Path, module: str, cls: str, support: tuple[Path, Path] | N
     guid = ElementTree.fromstring(contents["modelDescription.xml"]).get("guid", "")
     guid_name = f"resources/{GUID_RESOURCE}"
     entry_name = f"resources/{entry}.py"
-    entry_text = ENTRY_TEMPLATE.format(model=cls, module=module, cls=cls).encode()
+    entry_text = ENTRY_TEMPLATE.format(model=cls, module=module, cls=cls, marker=ENTRY_MARKER).encode()
     staged = fmu.with_name(fmu.name + ".tmp")
     with zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as archive:
         for info in infos:

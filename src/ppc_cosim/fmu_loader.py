@@ -22,7 +22,7 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import TextIO
 from xml.etree import ElementTree
 
-from .build import GUID_RESOURCE
+from .build import ENTRY_MARKER, GUID_RESOURCE
 from .errors import FMUFileError
 
 __all__ = [
@@ -288,10 +288,6 @@ class LoadedFMU:
         self._instantiated = False
         _SINKS.pop(self._key, None)
         shutil.rmtree(self._unzip_dir, ignore_errors=True)
-
-
-ENTRY_MARKER = "_EXECUTIONS"
-"""Name the package's FMU entry modules define in their globals (they balance pythonfmu themselves)."""
 
 
 def hold_stolen_reference(obj: object) -> None:

@@ -44,7 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fmu_loader import ENTRY_MARKER, hold_stolen_reference
+from ..build import ENTRY_MARKER
+from ..fmu_loader import hold_stolen_reference
 from ..master import CHUNK, Outcome, ProgressFn, Recorder, interrupt_flag
 from ..scenario import RunPlan, Scenario
 from . import EngineError

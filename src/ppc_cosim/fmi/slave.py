@@ -110,12 +110,19 @@ class VectorSlave(Fmi2Slave):
         array[index] = value
 
     # --- fast transfer of vector variables (pythonfmu calls these once per fmi2Get/SetReal)
-    def _plan(self, vrs: tuple[int, ...], allowed) -> tuple[tuple[str, int, int], ...] | None:
-        """``vrs`` as runs (attribute, first index, last index + 1) of consecutive elements.
+    def _plan(self, vrs, cache: dict, allowed) -> tuple[tuple[str, int, int], ...] | None:
+        """``vrs`` as runs (attribute, first index, last index + 1) of consecutive elements, cached.
 
         None if a value reference is not an element of a vector variable in ``allowed``
         (then pythonfmu's per-variable path handles it, errors included).
         """
+        key = tuple(vrs)
+        plan = cache.get(key, ())
+        if plan == ():
+            plan = cache[key] = self._runs(key, allowed)
+        return plan
+
+    def _runs(self, vrs: tuple[int, ...], allowed) -> tuple[tuple[str, int, int], ...] | None:
         runs: list[list] = []
         for vr in vrs:
             if vr not in allowed:
@@ -129,10 +136,7 @@ class VectorSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
-        key = tuple(vrs)
-        plan = self._get_plans.get(key, ())
-        if plan == ():
-            plan = self._get_plans[key] = self._plan(key, self._slots)
+        plan = self._plan(vrs, self._get_plans, self._slots)
         if plan is None:
             return super().get_real(vrs)
         values: list[float] = []
@@ -142,10 +146,7 @@ class VectorSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
-        key = tuple(vrs)
-        plan = self._set_plans.get(key, ())
-        if plan == ():
-            plan = self._set_plans[key] = self._plan(key, self._settable)
+        plan = self._plan(vrs, self._set_plans, self._settable)
         if plan is None:
             return super().set_real(vrs, values)
         offset = 0

@@ -174,11 +174,11 @@ class PpcStsmc(ControlLaw):
             raise ParameterError("psi0", self.params.psi0, "every element > psi_inf")
         # the time-independent factors of psi, dpsi/dt and d2psi/dt2 (eq. 12)
         mu = self.params.mu
-        self._gap_vector = self.psi0 - self.psi_inf
-        self._gap = self._gap_vector.tolist()
+        gap = self.psi0 - self.psi_inf
+        self._gap = gap.tolist()
         self._psi_inf = self.psi_inf.tolist()
-        self._dpsi_gap = (-mu * self._gap_vector).tolist()
-        self._ddpsi_gap = (mu**2 * self._gap_vector).tolist()
+        self._dpsi_gap = (-mu * gap).tolist()
+        self._ddpsi_gap = (mu**2 * gap).tolist()
         message = self.params.lemma2_message()
         if message is not None:
             warnings.warn(message, GainConditionWarning, stacklevel=2)
@@ -189,15 +189,21 @@ class PpcStsmc(ControlLaw):
 
         ``e`` must lie strictly inside the envelope (-dl psi, du psi) (else ParameterError).
         """
-        decay = math.exp(-self.params.mu * elapsed)
-        joints = [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
-        if any(sample is None for sample in joints):
+        joints = self._joint_samples(elapsed, e, de)
+        p = self.params
+        if not all(-p.dl < sample[3] < p.du for sample in joints):
             raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
         return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
-    def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...] | None:
-        """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), or None outside the envelope.
+    def _joint_samples(self, elapsed: float, e, de) -> list[tuple[float, ...]]:
+        """:meth:`_joint_performance` of every joint at ``elapsed`` s."""
+        decay = math.exp(-self.params.mu * elapsed)
+        return [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
 
+    def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...]:
+        """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), as floats.
+
+        Outside the envelope only psi, its derivatives and eps are numbers, the rest NaN.
         Plain floats: for a few joints this is several times cheaper than numpy on 3-vectors.
         """
         p = self.params
@@ -208,7 +214,7 @@ class PpcStsmc(ControlLaw):
         lower = eps + p.dl  # > 0 inside the envelope
         upper = p.du - eps  # > 0 inside the envelope
         if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
-            return None
+            return (psi, dpsi, ddpsi, eps) + (math.nan,) * 6
         s1 = 0.5 * math.log(lower / upper)
         g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
         two_psi = 2.0 * psi
@@ -228,13 +234,13 @@ class PpcStsmc(ControlLaw):
         p = self.params
         return _sig(p.rho1 * (_sig(s2, 1.5) + p.rho0 * s1), 1.0 / 3.0)
 
-    def _check_envelope(self, t: float, e: np.ndarray, eps: np.ndarray) -> None:
+    def _check_envelope(self, t: float, e: np.ndarray, eps: list[float]) -> None:
         """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
         p = self.params
         lower, upper = -p.dl, p.du
-        if all(lower < v < upper for v in eps.tolist()):  # False for a NaN too
+        j = next((j for j, value in enumerate(eps) if not lower < value < upper), None)  # a NaN too
+        if j is None:
             return
-        j = int(np.flatnonzero(~((eps > lower) & (eps < upper)))[0])
         if not self.started:
             raise ParameterError(
                 f"psi0[{j + 1}]",
@@ -246,14 +252,11 @@ class PpcStsmc(ControlLaw):
         raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
 
     def _compute(self, t, q, dq, q_ref, dq_ref, ddq_ref):
-        p = self.params
         t0 = self.t0 if self.started else t
         e = q - q_ref
         de = dq - dq_ref
-        decay = math.exp(-p.mu * (t - t0))
-        joints = [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
-        if any(sample is None for sample in joints):
-            self._check_envelope(t, e, e / (self._gap_vector * decay + self.psi_inf))
+        joints = self._joint_samples(t - t0, e, de)
+        self._check_envelope(t, e, [sample[3] for sample in joints])
         s2_0 = self.s2_0.tolist() if self.started else [sample[9] for sample in joints]
         per_joint = zip(
             joints,
