@@ -37,18 +37,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ppc_cosim.build import build_fmus
+from ppc_cosim.cosim.build import build_fmus
+from ppc_cosim.cosim.fmu_loader import open_fmu
+from ppc_cosim.cosim.master import simulate
+from ppc_cosim.cosim.scenario import RunPlan, load_scenario, plan_runs
 from ppc_cosim.fmi.controller_slave import default_joint_vector
-from ppc_cosim.fmu_loader import open_fmu
-from ppc_cosim.laws import LAWS, GainConditionWarning
-from ppc_cosim.laws.common import field_default
-from ppc_cosim.master import simulate
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
-from ppc_cosim.reference import ReferenceTrajectory
-from ppc_cosim.robot import RobotModel
-from ppc_cosim.robots import ARM_6DOF_URDF, PAPER_URDF
-from ppc_cosim.scenario import RunPlan, load_scenario, plan_runs
+from ppc_cosim.models.laws import LAWS, GainConditionWarning
+from ppc_cosim.models.laws.common import field_default
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.reference import ReferenceTrajectory
+from ppc_cosim.models.robot import RobotModel
+from ppc_cosim.models.robots import ARM_6DOF_URDF, PAPER_URDF
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS_DIR = ROOT / "benchmarks" / "results"

@@ -1,13 +1,13 @@
 """FMU adapter of the FTSMC baseline: ``FTSMC`` (FMI 2.0 co-simulation).
 
-Law: :class:`ppc_cosim.laws.ftsmc.Ftsmc` (paper eq. 32); variables and sampled-data
+Law: :class:`ppc_cosim.models.laws.ftsmc.Ftsmc` (paper eq. 32); variables and sampled-data
 semantics: :mod:`ppc_cosim.fmi.controller_slave`.
 """
 
 from __future__ import annotations
 
 from ppc_cosim.fmi.controller_slave import ControllerSlave
-from ppc_cosim.laws.ftsmc import Ftsmc
+from ppc_cosim.models.laws.ftsmc import Ftsmc
 
 
 class FTSMC(ControllerSlave):

@@ -1,13 +1,13 @@
 """FMU adapter of the proposed controller: ``PPC_STSMC`` (FMI 2.0 co-simulation).
 
-Law: :class:`ppc_cosim.laws.ppc_stsmc.PpcStsmc` (paper eqs. 11-28); variables and
+Law: :class:`ppc_cosim.models.laws.ppc_stsmc.PpcStsmc` (paper eqs. 11-28); variables and
 sampled-data semantics: :mod:`ppc_cosim.fmi.controller_slave`.
 """
 
 from __future__ import annotations
 
 from ppc_cosim.fmi.controller_slave import ControllerSlave
-from ppc_cosim.laws.ppc_stsmc import PpcStsmc
+from ppc_cosim.models.laws.ppc_stsmc import PpcStsmc
 
 
 class PPC_STSMC(ControllerSlave):  # noqa: N801 - the class name is the FMU's model identifier

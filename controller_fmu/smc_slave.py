@@ -1,13 +1,13 @@
 """FMU adapter of the SMC baseline: ``SMC`` (FMI 2.0 co-simulation).
 
-Law: :class:`ppc_cosim.laws.smc.Smc` (paper eq. 30); variables and sampled-data
+Law: :class:`ppc_cosim.models.laws.smc.Smc` (paper eq. 30); variables and sampled-data
 semantics: :mod:`ppc_cosim.fmi.controller_slave`.
 """
 
 from __future__ import annotations
 
 from ppc_cosim.fmi.controller_slave import ControllerSlave
-from ppc_cosim.laws.smc import Smc
+from ppc_cosim.models.laws.smc import Smc
 
 
 class SMC(ControllerSlave):

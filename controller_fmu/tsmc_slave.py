@@ -1,13 +1,13 @@
 """FMU adapter of the TSMC baseline: ``TSMC`` (FMI 2.0 co-simulation).
 
-Law: :class:`ppc_cosim.laws.tsmc.Tsmc` (paper eq. 31); variables and sampled-data
+Law: :class:`ppc_cosim.models.laws.tsmc.Tsmc` (paper eq. 31); variables and sampled-data
 semantics: :mod:`ppc_cosim.fmi.controller_slave`.
 """
 
 from __future__ import annotations
 
 from ppc_cosim.fmi.controller_slave import ControllerSlave
-from ppc_cosim.laws.tsmc import Tsmc
+from ppc_cosim.models.laws.tsmc import Tsmc
 
 
 class TSMC(ControllerSlave):

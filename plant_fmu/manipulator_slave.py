@@ -2,7 +2,7 @@
 
 Inputs tau[i] (N m); outputs q[i] (rad), dq[i] (rad/s) as measured (with the
 optional sensor noise), ee[1..3] (m), the true end-effector position.
-The model is :class:`ppc_cosim.plant.ManipulatorPlant`; see FMU-INTERFACE.md.
+The model is :class:`ppc_cosim.models.plant.ManipulatorPlant`; see docs/fmu-interface.md.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import numpy as np
 
 from ppc_cosim.errors import ParameterError
 from ppc_cosim.fmi.slave import VectorSlave
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import (
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import (
     DEFAULT_RK4_SUBSTEPS,
     PAPER_DISTURBANCE_AMPLITUDE,
     ManipulatorPlant,

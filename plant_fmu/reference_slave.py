@@ -2,7 +2,7 @@
 
 Outputs q_ref[i], dq_ref[i], ddq_ref[i], ee_ref[1..3] at the FMU's current
 time (t0 after initialisation, t + h after doStep(t, h)).
-The model is :class:`ppc_cosim.reference.ReferenceTrajectory` (paper eq. 33).
+The model is :class:`ppc_cosim.models.reference.ReferenceTrajectory` (paper eq. 33).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import fields
 import numpy as np
 
 from ppc_cosim.fmi.slave import VectorSlave
-from ppc_cosim.reference import CartesianPath, ReferenceTrajectory
+from ppc_cosim.models.reference import CartesianPath, ReferenceTrajectory
 
 _UNITS = {"x0": "m", "y0": "m", "z0": "m", "ay": "m", "az": "m", "vx": "m/s", "wy": "rad/s", "wz": "rad/s"}
 _DESCRIPTIONS = {

@@ -25,9 +25,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ppc_cosim.cosim.jacobi_study import DEFAULT_STEPS, format_table, kept_steps, run_study, study_cases
+    from ppc_cosim.cosim.scenario import load_scenario
     from ppc_cosim.errors import PpcCosimError
-    from ppc_cosim.jacobi_study import DEFAULT_STEPS, format_table, kept_steps, run_study, study_cases
-    from ppc_cosim.scenario import load_scenario
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default=str(REPO / "scenarios" / "paper.toml"))

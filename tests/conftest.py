@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from ppc_cosim.robot import RobotModel
-from ppc_cosim.robots import ARM_6DOF_URDF, PAPER_URDF
+from ppc_cosim.models.robot import RobotModel
+from ppc_cosim.models.robots import ARM_6DOF_URDF, PAPER_URDF
 
 
 @pytest.fixture(scope="session")
@@ -25,7 +25,7 @@ def robot6() -> RobotModel:
 @pytest.fixture(scope="session")
 def built_fmus(tmp_path_factory) -> dict[str, Path]:
     """Every FMU of the package, built once per test session into a temporary folder."""
-    from ppc_cosim.build import RECIPES, build_fmus, script_path
+    from ppc_cosim.cosim.build import RECIPES, build_fmus, script_path
 
     names = [r.name for r in RECIPES if script_path(r).is_file()]
     paths = build_fmus(tmp_path_factory.mktemp("fmus"), names=names)
@@ -38,9 +38,9 @@ def _pin_fmpy_logger():
 
     fmpy's default FMU2Slave.instantiate() and simulate_fmu register a logger
     owned by their FMU object; once that object is gone, the next FMU message
-    would call freed memory (ppc_cosim.fmu_loader.pin_logger).
+    would call freed memory (ppc_cosim.cosim.fmu_loader.pin_logger).
     """
     yield
-    from ppc_cosim.fmu_loader import pin_logger
+    from ppc_cosim.cosim.fmu_loader import pin_logger
 
     pin_logger()

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
+from ppc_cosim.cosim.fmu_loader import read_fmu_description
 from ppc_cosim.errors import FMUFileError
-from ppc_cosim.fmu_loader import read_fmu_description
 
 FMI1_EXTRA = 'modelIdentifier="m"'
 MINIMAL_MD = """<?xml version="1.0" encoding="UTF-8"?>

@@ -1,4 +1,4 @@
-"""Tests of ppc_cosim.plant: the uncertain manipulator of paper eq. 9 and Table 2."""
+"""Tests of ppc_cosim.models.plant: the uncertain manipulator of paper eq. 9 and Table 2."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from ppc_cosim.errors import NonFiniteError, ParameterError
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 
 NO_UNCERTAINTY = {"coulomb": 0.0, "viscous": 0.0, "disturbance_amplitude": 0.0}
 
@@ -181,7 +181,7 @@ def test_bad_vectors_name_the_field(robot):
 
 def test_rk4_resolves_coulomb_velocity_reversals(robot):
     """With sgn friction and joint-speed reversals, 1 RK4 substep per ms agrees with 16 to 1e-10 rad."""
-    from ppc_cosim.paper import paper_initial_state
+    from ppc_cosim.models.paper import paper_initial_state
 
     q0, dq0 = paper_initial_state(robot)
 

@@ -1,4 +1,4 @@
-"""Tests of ppc_cosim.reference: paper eq. 33, elbow-up IK and analytic joint derivatives."""
+"""Tests of ppc_cosim.models.reference: paper eq. 33, elbow-up IK and analytic joint derivatives."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ppc_cosim.errors import PpcCosimError, RobotDescriptionError
-from ppc_cosim.paper import PSI0, paper_initial_state
-from ppc_cosim.reference import CartesianPath, ReferenceTrajectory, inverse_3x3
+from ppc_cosim.models.paper import PSI0, paper_initial_state
+from ppc_cosim.models.reference import CartesianPath, ReferenceTrajectory, inverse_3x3
 
 
 @pytest.fixture(scope="module")

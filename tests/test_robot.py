@@ -1,4 +1,4 @@
-"""Tests of ppc_cosim.robot: the URDF matches PAPER-MODEL.md section 1."""
+"""Tests of ppc_cosim.models.robot: the URDF matches docs/paper-model.md section 1."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import pinocchio as pin
 import pytest
 
 from ppc_cosim.errors import RobotDescriptionError
-from ppc_cosim.robot import RobotModel
+from ppc_cosim.models.robot import RobotModel
 
 L1, L2, L3 = 0.25, 0.7, 0.6
 
 
 def fk_formula(q: np.ndarray) -> np.ndarray:
-    """Forward kinematics exactly as printed in PAPER-MODEL.md section 1."""
+    """Forward kinematics exactly as printed in docs/paper-model.md section 1."""
     r = L2 * np.cos(q[1]) + L3 * np.cos(q[1] + q[2])
     return np.array([np.cos(q[0]) * r, np.sin(q[0]) * r, L1 + L2 * np.sin(q[1]) + L3 * np.sin(q[1] + q[2])])
 
@@ -114,6 +114,6 @@ def test_missing_or_bad_urdf_is_a_clear_error(tmp_path):
 
 
 def test_pinocchio_gravity_is_standard(robot):
-    """The model uses g = 9.81 m/s^2 along -z, as PAPER-MODEL.md fixes."""
+    """The model uses g = 9.81 m/s^2 along -z, as docs/paper-model.md fixes."""
     np.testing.assert_allclose(robot.model.gravity.linear, [0, 0, -9.81])
     assert isinstance(robot.model, pin.Model)

@@ -31,14 +31,14 @@ from fmpy.fmi2 import (
 from fmpy.logging import addLoggerProxy
 from fmpy.validation import validate_fmu
 
-from ppc_cosim import metrics
-from ppc_cosim.build import build_fmus
+from ppc_cosim.cosim import metrics
+from ppc_cosim.cosim.build import build_fmus
 from ppc_cosim.fmi.controller_slave import default_joint_vector
-from ppc_cosim.laws import LAWS, GainConditionWarning, PpcStsmcParameters
-from ppc_cosim.laws.common import field_default
-from ppc_cosim.paper import PSI0
-from ppc_cosim.reference import ReferenceTrajectory
-from ppc_cosim.robots import ARM_6DOF_URDF
+from ppc_cosim.models.laws import LAWS, GainConditionWarning, PpcStsmcParameters
+from ppc_cosim.models.laws.common import field_default
+from ppc_cosim.models.paper import PSI0
+from ppc_cosim.models.reference import ReferenceTrajectory
+from ppc_cosim.models.robots import ARM_6DOF_URDF
 
 CONTROLLERS = ("PPC_STSMC", "SMC", "TSMC", "FTSMC")
 STEP = 1e-3

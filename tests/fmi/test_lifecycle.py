@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from ppc_cosim.fmu_loader import open_fmu
+from ppc_cosim.cosim.fmu_loader import open_fmu
 
 VECTOR = lambda name, n=3: [f"{name}[{i}]" for i in range(1, n + 1)]  # noqa: E731
 

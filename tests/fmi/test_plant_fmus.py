@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from ppc_cosim.build import build_fmus
-from ppc_cosim.fmu_loader import open_fmu
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
-from ppc_cosim.reference import ReferenceTrajectory
-from ppc_cosim.robots import ARM_6DOF_URDF
+from ppc_cosim.cosim.build import build_fmus
+from ppc_cosim.cosim.fmu_loader import open_fmu
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.reference import ReferenceTrajectory
+from ppc_cosim.models.robots import ARM_6DOF_URDF
 
 
 class Instance:
@@ -124,14 +124,15 @@ def test_manipulator_fmu_takes_its_size_from_the_urdf(tmp_path, robot6):
         plant_fmu.close()
 
 
-def test_fmus_carry_the_robot_description(built_fmus):
-    """Every FMU ships the robot URDF and the core package in its resources."""
+def test_fmus_carry_the_models_and_fmi_plumbing_only(built_fmus):
+    """Every FMU ships the robot URDF, the models and the FMI plumbing, and no orchestration module."""
     import zipfile
 
     for path in built_fmus.values():
         names = zipfile.ZipFile(path).namelist()
         assert "resources/robot.urdf" in names
-        assert "resources/ppc_cosim/robot.py" in names
+        package = sorted({n.split("/")[2] for n in names if n.startswith("resources/ppc_cosim/")})
+        assert package == ["__init__.py", "errors.py", "fmi", "models"], path.name
 
 
 def test_a_diverging_plant_fmu_fails_cleanly(built_fmus):

@@ -8,8 +8,8 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 
 STEPS = 2000
 H = 1e-3

@@ -12,7 +12,7 @@ from pythonfmu import Fmi2Slave
 from controller_fmu.ppc_stsmc_slave import PPC_STSMC
 from plant_fmu.manipulator_slave import Manipulator
 from ppc_cosim.fmi.slave import ROBOT_RESOURCE
-from ppc_cosim.robots import PAPER_URDF
+from ppc_cosim.models.robots import PAPER_URDF
 
 
 @pytest.fixture(params=[PPC_STSMC, Manipulator], ids=["PPC_STSMC", "Manipulator"])

@@ -9,8 +9,8 @@ import zipfile
 
 import pytest
 
-from ppc_cosim import build
-from ppc_cosim.commands.validate import problems_of
+from ppc_cosim.cli.validate import problems_of
+from ppc_cosim.cosim import build
 
 MANY_INSTANCES = textwrap.dedent(
     """

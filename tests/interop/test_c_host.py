@@ -16,7 +16,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from ppc_cosim.build import libpython
+from ppc_cosim.cosim.build import libpython
 
 ROOT = Path(__file__).resolve().parents[2]
 HOST_SOURCE = ROOT / "interop" / "c_host" / "host.c"
@@ -95,7 +95,7 @@ def run_host(host: Path, args: list[str], recipe: str = "path") -> np.ndarray:
 
 def test_binary_records_libpython(built_fmus, tmp_path):
     """The linux64 binary needs libpython3.X.so.1.0 and has a RUNPATH to the build interpreter's LIBDIR."""
-    from ppc_cosim.build import patchelf_executable
+    from ppc_cosim.cosim.build import patchelf_executable
 
     lib = libpython()[0]
     for name, path in built_fmus.items():

@@ -6,7 +6,7 @@ transferred after a step (no transfer before the first step, so the controller's
 q = q_ref = 0), time accumulates by addition (t += h, which also takes one extra step when the sum
 falls short of the stop time) and row k, stamped with the step's start time, holds the outputs at
 its end. It also ignores the SSD's parameter bindings (they are passed as ``parameter_set``,
-names prefixed by the component: ``ppc_cosim.export.fmpy_parameter_set``) and cannot set String
+names prefixed by the component: ``ppc_cosim.cosim.export.fmpy_parameter_set``) and cannot set String
 parameters. So its result is compared, bit for bit, with a Jacobi loop written
 here from the scenario's resolved run (not from the SSP) with exactly those semantics.
 """
@@ -24,8 +24,8 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd
 
 from ppc_cosim.cli import main
-from ppc_cosim.export import fmpy_parameter_set, start_values_path
-from ppc_cosim.scenario import load_scenario, plan_runs
+from ppc_cosim.cosim.export import fmpy_parameter_set, start_values_path
+from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 
 
 def _export(path, out):
@@ -153,8 +153,8 @@ def test_libcosim_imports_the_ssp_and_matches_the_jacobi_run(paper_scenario, tmp
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
 
-    from ppc_cosim.engines.libcosim import _import_libcosimpy, _Samples
-    from ppc_cosim.runner import run_scenario
+    from ppc_cosim.cosim.engines.libcosim import _import_libcosimpy, _Samples
+    from ppc_cosim.cosim.runner import run_scenario
 
     _import_libcosimpy()  # sets libcosim's log level
     path = paper_scenario(["SMC"], step=2.0**-9, stop=1.0)

@@ -18,8 +18,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from ppc_cosim.cli import main
-from ppc_cosim.runner import run_scenario
-from ppc_cosim.scenario import load_scenario
+from ppc_cosim.cosim.runner import run_scenario
+from ppc_cosim.cosim.scenario import load_scenario
 
 
 @pytest.fixture

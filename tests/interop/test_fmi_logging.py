@@ -12,7 +12,7 @@ import pytest
 
 MESSAGE = "Lemma 2 gain condition (paper eq. 8) violated: 4 a30 a40 = 4000 < (8 a30 + 9 a10^2) a20^2 = 4176"
 FMI_LINE = {
-    "fmpy": "[controller] WARNING: controller: " + MESSAGE,  # ppc_cosim.fmu_loader's echo
+    "fmpy": "[controller] WARNING: controller: " + MESSAGE,  # ppc_cosim.cosim.fmu_loader's echo
     "libcosim": "[FMI status=warning, category=logStatusWarning] controller: " + MESSAGE,  # libcosim's logger
 }
 

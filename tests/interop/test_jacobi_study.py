@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ppc_cosim.jacobi_study import format_table, kept_steps, run_study, study_cases
-from ppc_cosim.scenario import load_scenario
+from ppc_cosim.cosim.jacobi_study import format_table, kept_steps, run_study, study_cases
+from ppc_cosim.cosim.scenario import load_scenario
 
 
 def test_ppc_stsmc_leaves_its_envelope_at_1_ms_and_keeps_it_at_half(paper_scenario):

@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 
 from ppc_cosim.cli import main
-from ppc_cosim.runner import run_scenario
-from ppc_cosim.scenario import load_scenario
+from ppc_cosim.cosim.runner import run_scenario
+from ppc_cosim.cosim.scenario import load_scenario
 
 CONTROLLERS = ["PPC_STSMC", "SMC", "TSMC", "FTSMC"]
 BINARY_STEP = 2.0**-9  # s: exact in binary and 1953125 ns
@@ -93,9 +93,9 @@ def test_libcosim_reports_a_start_value_the_fmu_rejects(paper_scenario, tmp_path
 
 
 def test_the_runner_does_not_import_libcosimpy():
-    """Importing ppc_cosim.runner (and listing its engines) leaves libcosimpy unimported until a run."""
+    """Importing ppc_cosim.cosim.runner (and listing its engines) leaves libcosimpy unimported until a run."""
     code = (
-        "import sys, ppc_cosim.runner as r; assert sorted(r.ENGINES) == ['fmpy', 'libcosim'];"
+        "import sys, ppc_cosim.cosim.runner as r; assert sorted(r.ENGINES) == ['fmpy', 'libcosim'];"
         " assert 'libcosimpy' not in sys.modules, 'eager import'"
     )
     subprocess.run([sys.executable, "-c", code], check=True, env={**os.environ, "PYTHONWARNINGS": "ignore"})

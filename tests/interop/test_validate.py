@@ -8,9 +8,9 @@ from xml.etree import ElementTree
 
 import pytest
 
-from ppc_cosim.build import RECIPES
 from ppc_cosim.cli import main
-from ppc_cosim.commands.validate import problems_of
+from ppc_cosim.cli.validate import problems_of
+from ppc_cosim.cosim.build import RECIPES
 
 
 @pytest.mark.parametrize("name", [r.name for r in RECIPES])

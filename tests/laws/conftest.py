@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from ppc_cosim.laws import LAWS, ControlLaw, GainConditionWarning
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
-from ppc_cosim.reference import ReferenceTrajectory
+from ppc_cosim.models.laws import LAWS, ControlLaw, GainConditionWarning
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.reference import ReferenceTrajectory
 
 
 @dataclass

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from ppc_cosim.errors import ParameterError
-from ppc_cosim.laws import LAWS, FtsmcParameters, Smc, SmcParameters, Tsmc, TsmcParameters
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.laws import LAWS, FtsmcParameters, Smc, SmcParameters, Tsmc, TsmcParameters
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 
 BASELINES = ["SMC", "TSMC", "FTSMC"]
 

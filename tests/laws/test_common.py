@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from ppc_cosim.errors import NonFiniteError, ParameterError
-from ppc_cosim.laws import LAWS, PpcStsmcParameters, sig
-from ppc_cosim.laws.common import guarded_power
+from ppc_cosim.models.laws import LAWS, PpcStsmcParameters, sig
+from ppc_cosim.models.laws.common import guarded_power
 
 ALL_LAWS = list(LAWS)
 

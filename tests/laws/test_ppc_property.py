@@ -10,9 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ppc_cosim.errors import PrescribedPerformanceError
-from ppc_cosim.laws import LAWS, GainConditionWarning
-from ppc_cosim.paper import PSI0
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.laws import LAWS, GainConditionWarning
+from ppc_cosim.models.paper import PSI0
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 
 # The claim is tested for |e(0)| <= 0.8 psi0, the paper's own start. Closer to the bound the
 # 1 ms sampled-data loop can step across it: hypothesis found e2(0) = 0.875 psi0 with a 2 N m

@@ -8,11 +8,11 @@ import warnings
 import numpy as np
 import pytest
 
-from ppc_cosim import metrics
+from ppc_cosim.cosim import metrics
 from ppc_cosim.errors import NonFiniteError, ParameterError, PrescribedPerformanceError
-from ppc_cosim.laws import GainConditionWarning, PpcStsmc, PpcStsmcParameters, sig
-from ppc_cosim.paper import PSI0
-from ppc_cosim.plant import PlantParameters
+from ppc_cosim.models.laws import GainConditionWarning, PpcStsmc, PpcStsmcParameters, sig
+from ppc_cosim.models.paper import PSI0
+from ppc_cosim.models.plant import PlantParameters
 
 NOMINAL_PLANT = PlantParameters(
     mismatch=0.0, coulomb=0.0, viscous=0.0, disturbance_amplitude=0.0, integrator="euler", substeps=1
@@ -40,7 +40,7 @@ def central_difference(function, t: float, step: float = 1e-6) -> np.ndarray:
 
 
 def test_defaults_are_the_papers_table_3_and_model_spec():
-    """The defaults are those of Table 3 and PAPER-MODEL.md section 4."""
+    """The defaults are those of Table 3 and docs/paper-model.md section 4."""
     p = PpcStsmcParameters()
     assert p.psi0 == (0.34, 0.15, 0.30) and p.psi_inf == 0.001
     assert (p.dl, p.du, p.mu) == (1.0, 1.0, 1.5)

@@ -7,12 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ppc_cosim.laws import LAWS
-from ppc_cosim.paper import paper_initial_state
-from ppc_cosim.plant import ManipulatorPlant, PlantParameters
-from ppc_cosim.reference import ReferenceTrajectory
-from ppc_cosim.runner import run_scenario
-from ppc_cosim.scenario import load_scenario
+from ppc_cosim.cosim.runner import run_scenario
+from ppc_cosim.cosim.scenario import load_scenario
+from ppc_cosim.models.laws import LAWS
+from ppc_cosim.models.paper import paper_initial_state
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
+from ppc_cosim.models.reference import ReferenceTrajectory
 
 H = 0.001
 STOP = 0.3
@@ -47,7 +47,7 @@ def hand_loop(robot, controller: str, jacobi: bool) -> dict[str, np.ndarray]:
     return {key: np.array(value) for key, value in rows.items()}
 
 
-@pytest.mark.filterwarnings("ignore::ppc_cosim.laws.GainConditionWarning")
+@pytest.mark.filterwarnings("ignore::ppc_cosim.models.laws.GainConditionWarning")
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 @pytest.mark.parametrize("controller", ["PPC_STSMC", "SMC", "TSMC", "FTSMC"])
 def test_fmu_run_agrees_with_the_plain_python_loop(

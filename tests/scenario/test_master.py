@@ -15,9 +15,9 @@ import pandas as pd
 import pytest
 
 from ppc_cosim.cli import main
-from ppc_cosim.results import read_summary
-from ppc_cosim.runner import run_one, run_scenario
-from ppc_cosim.scenario import load_scenario, plan_runs
+from ppc_cosim.cosim.results import read_summary
+from ppc_cosim.cosim.runner import run_one, run_scenario
+from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 
 H, K, STOP = 0.01, 2.0, 1.0
 N = round(STOP / H)
@@ -205,7 +205,7 @@ def test_csv_has_the_contract_columns_and_reads_in_pandas_and_fmpy(paper_like_te
 
 def test_crash_leaves_only_the_part_file(tiny_loop_text, write_scenario, tmp_path, monkeypatch):
     """An engine that crashes (not an FMU failure) leaves NAME.csv.part, never NAME.csv."""
-    from ppc_cosim import runner
+    from ppc_cosim.cosim import runner
 
     def crashing(plan, recorder, progress):
         recorder.write(np.zeros((3, len(plan.column_names))))

@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 
 from ppc_cosim.cli import main
-from ppc_cosim.commands.paper import scenarios_dir
-from ppc_cosim.paper import PSI0, TABLE4
-from ppc_cosim.results import read_summary
-from ppc_cosim.scenario import load_scenario
+from ppc_cosim.cli.paper import scenarios_dir
+from ppc_cosim.cosim.results import read_summary
+from ppc_cosim.cosim.scenario import load_scenario
+from ppc_cosim.models.paper import PSI0, TABLE4
 
 CONTROLLERS = ["PPC_STSMC", "SMC", "TSMC", "FTSMC"]
 FIGURES = [
@@ -130,7 +130,7 @@ def test_compare_rejects_a_folder_without_results(tmp_path, capsys):
     assert "neither summary.csv nor run CSVs" in capsys.readouterr().err
 
 
-@pytest.mark.filterwarnings("ignore::ppc_cosim.laws.GainConditionWarning")
+@pytest.mark.filterwarnings("ignore::ppc_cosim.models.laws.GainConditionWarning")
 def test_short_paper_scenario_end_to_end_through_the_cli(fmu_dir, tmp_path):
     """run scenarios/paper.toml --stop 0.2 --figures writes four 201-row CSVs, the summary and figures."""
     out = tmp_path / "short"
@@ -151,7 +151,7 @@ def test_short_paper_scenario_end_to_end_through_the_cli(fmu_dir, tmp_path):
 
 def test_missing_fmus_are_built_and_announced(tmp_path, capsys):
     """build_missing_fmus builds the FMUs the paper scenarios name but lack, and says so on stderr."""
-    from ppc_cosim.runner import build_missing_fmus, missing_fmus
+    from ppc_cosim.cosim.runner import build_missing_fmus, missing_fmus
 
     folder = tmp_path / "fmus"
     scenarios = [

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from ppc_cosim.runner import run_jobs_parallel, run_plans
-from ppc_cosim.scenario import load_scenario, plan_runs
+from ppc_cosim.cosim.runner import run_jobs_parallel, run_plans
+from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 
 
-@pytest.mark.filterwarnings("ignore::ppc_cosim.laws.GainConditionWarning")
+@pytest.mark.filterwarnings("ignore::ppc_cosim.models.laws.GainConditionWarning")
 def test_parallel_runs_equal_sequential_runs(write_scenario, paper_like_text, tmp_path):
     """Two controllers run in 2 spawned processes write byte-identical CSVs to a sequential run."""
     plans = []

@@ -9,8 +9,8 @@ import io
 import pytest
 
 from ppc_cosim.cli import main
+from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 from ppc_cosim.errors import ScenarioError
-from ppc_cosim.scenario import load_scenario, plan_runs
 
 BASE = """
     [experiment]

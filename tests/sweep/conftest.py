@@ -18,7 +18,7 @@ SCENARIO_FMUS = HERE.parent / "scenario" / "fmus"
 @pytest.fixture(scope="session")
 def client():
     """A dask.distributed Client of a LocalCluster: 2 worker processes, 1 thread each, no dashboard."""
-    from ppc_cosim.sweep import dask_client
+    from ppc_cosim.cosim.sweep import dask_client
 
     with dask_client(workers=2) as dask:
         yield dask

@@ -12,11 +12,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ppc_cosim.metrics import performance_bound
-from ppc_cosim.results import SUMMARY_COLUMNS
-from ppc_cosim.runner import run_one, run_scenario
-from ppc_cosim.scenario import load_scenario, plan_sweep
-from ppc_cosim.sweep import SWEEP_METRIC_COLUMNS, read_sweep_csv, run_sweep, sweep_columns
+from ppc_cosim.cosim.metrics import performance_bound
+from ppc_cosim.cosim.results import SUMMARY_COLUMNS
+from ppc_cosim.cosim.runner import run_one, run_scenario
+from ppc_cosim.cosim.scenario import load_scenario, plan_sweep
+from ppc_cosim.cosim.sweep import SWEEP_METRIC_COLUMNS, read_sweep_csv, run_sweep, sweep_columns
 
 GRID = """
     [sweep]

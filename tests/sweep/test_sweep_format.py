@@ -9,8 +9,8 @@ import io
 import pytest
 
 from ppc_cosim.cli import main
+from ppc_cosim.cosim.scenario import load_scenario, plan_sweep
 from ppc_cosim.errors import ScenarioError
-from ppc_cosim.scenario import load_scenario, plan_sweep
 
 GRID = '[sweep]\n[sweep.parameters]\n"integrator.x0" = { values = [0.5, 1.0] }\n'
 MC = '[sweep]\nmode = "monte-carlo"\nsamples = 2\n[sweep.parameters]\n'
@@ -329,7 +329,7 @@ def test_a_sweep_resolves_to_start_values_of_every_run(paper_loop_text, write_sc
 
 
 def _variables(path):
-    from ppc_cosim.fmu_loader import read_fmu_description
+    from ppc_cosim.cosim.fmu_loader import read_fmu_description
 
     return read_fmu_description(path).variables
 

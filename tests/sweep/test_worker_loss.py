@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from ppc_cosim.scenario import load_scenario
-from ppc_cosim.sweep import dask_client, run_sweep
+from ppc_cosim.cosim.scenario import load_scenario
+from ppc_cosim.cosim.sweep import dask_client, run_sweep
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,6 @@
-"""The one FMU adapter of the four control laws (:mod:`ppc_cosim.laws`).
+"""The one FMU adapter of the four control laws (:mod:`ppc_cosim.models.laws`).
 
-Variables (FMU-INTERFACE.md): inputs q, dq, q_ref, dq_ref, ddq_ref; outputs
+Variables (docs/fmu-interface.md): inputs q, dq, q_ref, dq_ref, ddq_ref; outputs
 tau, e, S and the law's extras (PPC_STSMC: psi, phi); one parameter per
 field of the law's parameters dataclass, with its default, unit and text,
 plus ``robot_description``.
@@ -23,7 +23,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import ParameterError
-from ..laws.common import INPUT_NAMES, ControlLaw, ControlOutput, field_default
+from ..models.laws.common import INPUT_NAMES, ControlLaw, ControlOutput, field_default
 from .slave import VectorSlave
 
 __all__ = ["ControllerSlave", "default_joint_vector"]
@@ -47,7 +47,7 @@ def default_joint_vector(value, n: int) -> np.ndarray:
 
 
 class ControllerSlave(VectorSlave):
-    """Thin FMI adapter of one :class:`~ppc_cosim.laws.common.ControlLaw` (set ``law_class``)."""
+    """Thin FMI adapter of one :class:`~ppc_cosim.models.laws.common.ControlLaw` (set ``law_class``)."""
 
     law_class: ClassVar[type[ControlLaw]]
 

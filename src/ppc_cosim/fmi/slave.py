@@ -17,7 +17,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ..errors import PpcCosimError
-from ..robot import RobotModel
+from ..models.robot import RobotModel
 from .model_description import complete_model_description
 
 __all__ = ["VectorSlave", "ROBOT_RESOURCE"]

@@ -1,0 +1,50 @@
+"""The ``ppc-cosim`` command line.
+
+Every module of this package not named with a leading underscore is one subcommand: it defines ``NAME``
+(the subcommand), ``HELP`` (one line), ``add_arguments(parser)`` and
+``run(args) -> int``. :func:`make_parser` discovers them, so adding a
+subcommand touches no shared file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+from ..errors import PpcCosimError
+
+__all__ = ["main", "make_parser"]
+
+
+def make_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="ppc-cosim",
+        description="Prescribed-performance robot control as FMI 2.0 co-simulation FMUs.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        command = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
+        module.add_arguments(command)
+        command.set_defaults(func=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130."""
+    parser = make_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except PpcCosimError as exc:
+        print(f"ppc-cosim {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"ppc-cosim {args.command}: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,120 @@
+"""``ppc-cosim paper``: the paper's tracking comparison (Table 4), with the Euler and the RK4 plant.
+
+Runs scenarios/paper.toml (explicit Euler plant at 1 ms, 20 s, the four
+controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
+TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
+(RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
+measured ones. Missing FMUs are built first. The eight runs go to --jobs
+processes (default: the number of cores), each the same call as a sequential
+run, so the results are identical; a scenario's figures are drawn as soon as
+its last run ends, while the other scenario's runs go on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..errors import ScenarioError
+
+NAME = "paper"
+HELP = "run the paper's comparison (Table 4) with the Euler and the RK4 plant"
+
+SCENARIO_FILES = ("paper.toml", "paper_rk4.toml")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
+    parser.add_argument(
+        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenarios' paths"
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="runs in parallel processes (default: the number of cores; 1 = sequential)",
+    )
+
+
+def scenarios_dir() -> Path:
+    """The repository's scenarios/ (next to src/ in an editable install), else ./scenarios."""
+    import ppc_cosim
+
+    candidates = [Path(ppc_cosim.__file__).resolve().parents[2] / "scenarios", Path.cwd() / "scenarios"]
+    for folder in candidates:
+        if all((folder / name).is_file() for name in SCENARIO_FILES):
+            return folder
+    looked = " and ".join(str(c) for c in candidates)
+    raise ScenarioError(f"cannot find {' and '.join(SCENARIO_FILES)}: looked in {looked}")
+
+
+def draw_figures(results, out_dir: Path, scenario) -> list[Path]:
+    """Figures of the completed runs among ``results`` into ``out_dir``."""
+    from ..cosim.figures import make_figures
+    from ..cosim.results import read_run_csv
+
+    frames = {r.name: read_run_csv(r.csv) for r in results if r.ok and r.csv is not None}
+    return make_figures(frames, out_dir, scenario.metrics)
+
+
+def run(args: argparse.Namespace) -> int:
+    import os
+
+    from ..cosim.results import format_table4, write_summary
+    from ..cosim.runner import build_missing_fmus, run_jobs_parallel, run_plans
+    from ..cosim.scenario import load_scenario, plan_runs
+
+    folder = scenarios_dir()
+    scenarios = [load_scenario(folder / name).with_options(fmu_dir=args.fmus) for name in SCENARIO_FILES]
+    build_missing_fmus(scenarios)
+    plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
+    out = Path(args.out)
+    targets = [out, out / "rk4"]
+    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+    if jobs < 1:
+        raise ScenarioError(f"--jobs = {jobs} is invalid: expected an integer >= 1")
+    figures: dict[int, list[Path]] = {}
+    if jobs > 1:  # all eight runs share one pool, so both cores stay busy
+        pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
+        owner = [k for k, runs in enumerate(plans) for _ in runs]
+        remaining = [len(runs) for runs in plans]
+        finished: dict[int, object] = {}
+
+        def scenario_done(index: int, result) -> None:
+            """Summary and figures of a scenario as soon as its last run ends (the other runs go on)."""
+            finished[index] = result
+            k = owner[index]
+            remaining[k] -= 1
+            if remaining[k] == 0:
+                chunk = [finished[i] for i, o in enumerate(owner) if o == k]
+                write_summary(targets[k] / "summary.csv", [r.summary for r in chunk])
+                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k])
+
+        flat = run_jobs_parallel(pairs, jobs, label="paper", on_result=scenario_done)
+        per_scenario = [[r for r, o in zip(flat, owner, strict=True) if o == k] for k in range(len(plans))]
+    else:
+        per_scenario = [
+            run_plans(runs, target, label=scenario.name)
+            for scenario, runs, target in zip(scenarios, plans, targets, strict=True)
+        ]
+    tables = []
+    failed = []
+    for k, (scenario, results, target) in enumerate(zip(scenarios, per_scenario, targets, strict=True)):
+        drawn = figures[k] if k in figures else draw_figures(results, target / "figures", scenario)
+        print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(drawn)} figures in figures/")
+        tables.append(
+            format_table4(
+                [r.summary for r in results],
+                f"Table 4 ({scenario.path.name}: {scenario.description or scenario.name})\n"
+                f"RMS end-effector error over {scenario.metrics.window[0]:g}-{scenario.metrics.window[1]:g} s"
+                " (paper eq. 34), m",
+            )
+        )
+        failed += [r for r in results if not r.ok]
+    print()
+    print("\n\n".join(tables))
+    for r in failed:
+        print(f"ppc-cosim paper: {r.message}", file=sys.stderr)
+    return 1 if failed else 0

@@ -1,0 +1,60 @@
+"""``ppc-cosim run SCENARIO``: run a scenario file (every run it declares) and write its results.
+
+Writes one CSV per run (NAME.csv, or NAME.failed.csv if the run ended
+early), summary.csv and, with --figures, figures/ into --out (default
+results/<scenario name>). Exits 1 if a run failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..cosim.scenario import ALGORITHMS
+
+NAME = "run"
+HELP = "run a scenario file and write its CSVs and summary.csv"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..cosim.runner import ENGINES
+
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML, see docs/scenarios.md)")
+    parser.add_argument("--out", help="output folder (default: results/<scenario name>)")
+    parser.add_argument(
+        "--master", choices=ALGORITHMS, help="master algorithm, overriding the scenario's (default: its own)"
+    )
+    parser.add_argument(
+        "--stop", type=float, help="stop time in s, overriding the scenario's (for a quick look)"
+    )
+    parser.add_argument(
+        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenario's paths"
+    )
+    parser.add_argument("--engine", choices=sorted(ENGINES), default="fmpy", help="co-simulation engine")
+    parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..cosim.results import format_table4
+    from ..cosim.runner import ENGINES, run_scenario
+    from ..cosim.scenario import load_scenario
+    from . import paper as paper_command
+
+    scenario = load_scenario(args.scenario).with_options(
+        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
+    )
+    check = getattr(ENGINES[args.engine], "check_scenario", None)
+    if check is not None:  # an engine that cannot run this scenario says so before anything runs
+        check(scenario)
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    results = run_scenario(scenario, out, engine=args.engine)
+    if args.figures:
+        paper_command.draw_figures(results, out / "figures", scenario)
+    print(f"{scenario.name}: {len(results)} run(s) into {out} ({scenario.algorithm})")
+    print(format_table4([r.summary for r in results], "RMS end-effector error (paper eq. 34), m"))
+    failed = [r for r in results if not r.ok]
+    for r in failed:
+        print(f"ppc-cosim run: {r.message}", file=sys.stderr)
+    return 1 if failed else 0

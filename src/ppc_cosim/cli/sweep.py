@@ -1,0 +1,125 @@
+"""``ppc-cosim sweep SCENARIO``: run the scenario's [sweep] (a grid or a seeded Monte Carlo over
+start values, for each of its runs) on Dask.
+
+Every (point, run) is validated against the FMUs before anything is
+submitted. The runs go to a LocalCluster of --workers processes (default:
+this machine's cores, one thread each), or with --scheduler ADDRESS to an
+existing Dask cluster, whose workers need ppc-cosim installed and the FMU
+files at the same paths. Writes into --out (default results/<scenario
+name>): sweep.csv (one row per run: point, run, the swept values, the
+summary metrics, the status), sweep.log (the FMUs' messages),
+figures/rms_vs_LABEL.png and figures/envelope_map.png, and with --csv every
+run's CSV in runs/. A run that fails is a row with status failed: the sweep
+still completes and exits 0; it exits 1 only if it could not run
+(docs/robustness.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..cosim.scenario import ALGORITHMS
+
+NAME = "sweep"
+HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) on Dask"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ..cosim.runner import ENGINES
+    from ..cosim.sweep import DEFAULT_RETRIES
+
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [sweep] table")
+    parser.add_argument("--out", help="output folder (default: results/<scenario name>)")
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of an existing Dask scheduler (default: a LocalCluster on this machine)",
+    )
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="LocalCluster worker processes (default: the cores)"
+    )
+    parser.add_argument("--csv", action="store_true", help="also write every run's CSV into OUT/runs")
+    parser.add_argument(
+        "--retries",
+        type=int,
+        default=DEFAULT_RETRIES,
+        metavar="N",
+        help=f"Dask retries of a task whose worker died or that raised (default: {DEFAULT_RETRIES})",
+    )
+    parser.add_argument("--stop", type=float, help="stop time in s, overriding the scenario's")
+    parser.add_argument(
+        "--master", choices=ALGORITHMS, help="master algorithm, overriding the scenario's (default: its own)"
+    )
+    parser.add_argument(
+        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenario's paths"
+    )
+    parser.add_argument("--engine", choices=sorted(ENGINES), default="fmpy", help="co-simulation engine")
+    parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    parser.add_argument(
+        "--replot",
+        action="store_true",
+        help="run nothing: redraw the figures and print the tables from OUT/sweep.csv",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..cosim.runner import build_missing_fmus
+    from ..cosim.scenario import load_scenario, plan_sweep
+    from ..cosim.sweep import run_sweep
+    from ..cosim.sweep_figures import format_sweep_tables
+
+    if args.retries < 0:
+        from ..errors import PpcCosimError
+
+        raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
+    scenario = load_scenario(args.scenario).with_options(
+        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
+    )
+    if scenario.sweep is None:
+        plan_sweep(scenario)  # raises the one-line "no [sweep] table" error
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    if args.replot:
+        return _replot(scenario, out)
+    build_missing_fmus([scenario])
+    result = run_sweep(
+        scenario,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        keep_csv=args.csv,
+        engine=args.engine,
+        retries=args.retries,
+        figures=not args.no_figures,
+    )
+    print(format_sweep_tables(result.rows, result.spec))
+    print()
+    where = f"Dask cluster at {args.scheduler}" if args.scheduler else "a LocalCluster"
+    print(
+        f"{scenario.name}: {len(result.rows)} run(s) on {result.workers} worker(s) of {where}, "
+        f"{len(result.failed)} did not complete; {result.csv}"
+        + (f", {len(result.figures)} figures in {out / 'figures'}" if result.figures else "")
+    )
+    return 0
+
+
+def _replot(scenario, out) -> int:
+    """Figures and tables from an existing OUT/sweep.csv."""
+    from ..cosim.sweep import read_sweep_csv, sweep_columns
+    from ..cosim.sweep_figures import format_sweep_tables, make_sweep_figures
+    from ..errors import PpcCosimError
+
+    rows = read_sweep_csv(out / "sweep.csv")
+    header = list(rows[0]) if rows else []
+    expected = sweep_columns(scenario.sweep.labels)
+    if header != expected:
+        raise PpcCosimError(
+            f"{out / 'sweep.csv'}: its columns are not those of {scenario.path}'s [sweep]; "
+            f"expected {', '.join(expected[: 2 + len(scenario.sweep.labels)])}, ..."
+        )
+    figures = make_sweep_figures(rows, scenario.sweep, out / "figures", scenario.experiment.stop)
+    print(format_sweep_tables(rows, scenario.sweep))
+    print()
+    print(f"{scenario.name}: {len(figures)} figures from {out / 'sweep.csv'} in {out / 'figures'}")
+    return 0

@@ -1,0 +1,407 @@
+"""Open one FMU file: check it, read its model description, instantiate an FMU2Slave.
+
+:func:`read_fmu_description` is the one place where an FMU file is checked
+(scenario validation and the master both go through it); the robust file
+checks of issue 7 belong there. :func:`open_fmu` extracts the FMU and
+instantiates it with logging on and a logger callback that collects every
+message and echoes warnings and errors to stderr.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import itertools
+import shutil
+import stat
+import sys
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import TextIO
+from xml.etree import ElementTree
+
+from ..errors import FMUFileError
+from .build import ENTRY_MARKER, GUID_RESOURCE
+
+__all__ = [
+    "STATUS_LABELS",
+    "FmuVariable",
+    "FmuInfo",
+    "LogRecord",
+    "LoadedFMU",
+    "read_fmu_description",
+    "open_fmu",
+]
+
+STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+"""fmi2Status values 0..5 as text."""
+
+
+def status_label(status: int) -> str:
+    """'ERROR' for 3, and so on; the number for an illegal status."""
+    return STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else f"status {status}"
+
+
+@dataclass(frozen=True)
+class FmuVariable:
+    """One scalar variable of a model description (only what the master needs)."""
+
+    name: str
+    vr: int
+    type: str
+    causality: str
+    variability: str
+    start: object = None
+
+
+@dataclass(frozen=True)
+class FmuInfo:
+    """The parts of an FMU's model description the scenario and the master use."""
+
+    path: Path
+    model_identifier: str
+    guid: str
+    variables: tuple[FmuVariable, ...]
+
+    def by_name(self) -> dict[str, FmuVariable]:
+        """{scalar name: variable}."""
+        return {v.name: v for v in self.variables}
+
+
+def _unsafe_entry(name: str, mode: int) -> str | None:
+    """Why a zip entry must not be extracted (None if it is safe)."""
+    if stat.S_ISLNK(mode):
+        return "is a symbolic link"
+    posix = name.replace("\\", "/")
+    if posix.startswith("/") or PureWindowsPath(name).drive:
+        return "is an absolute path"
+    if ".." in PurePosixPath(posix).parts:
+        return "climbs out of the extraction folder ('..')"
+    return None
+
+
+def _check_archive(path: Path) -> list[str]:
+    """The archive's entry names, after refusing entries that would escape the extraction folder."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            infos = archive.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FMUFileError(f"{path}: not an FMU (not a readable zip archive: {exc})") from None
+    for info in infos:
+        reason = _unsafe_entry(info.filename, info.external_attr >> 16)
+        if reason:
+            raise FMUFileError(
+                f"{path}: refused before extracting: entry {info.filename!r} {reason}"
+                " (an FMU's files must stay inside its folder)"
+            )
+    names = [info.filename for info in infos]
+    if "modelDescription.xml" not in names:
+        raise FMUFileError(f"{path}: not an FMU (no modelDescription.xml at the top of the archive)")
+    return names
+
+
+def _check_kind(path: Path) -> None:
+    """Refuse anything but FMI 2.0 co-simulation, from the XML itself (before fmpy parses it)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    except ElementTree.ParseError as exc:
+        raise FMUFileError(f"{path}: modelDescription.xml is not well-formed XML: {exc}") from None
+    version = root.get("fmiVersion")
+    if version != "2.0":
+        raise FMUFileError(f"{path}: FMI version {version}; expected an FMI 2.0 FMU")
+    if root.find("CoSimulation") is None:
+        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
+
+
+def read_fmu_description(path: str | Path) -> FmuInfo:
+    """Check an FMU file and read its model description (FMUFileError on any problem).
+
+    Requires an FMI 2.0 co-simulation FMU whose archive stays inside its
+    folder (zip slip is refused before anything is extracted), with a binary
+    for this platform, and, for the package's own FMUs, the GUID recorded at
+    build time equal to the model description's. This is the single entry
+    point for FMU file checks.
+    """
+    from fmpy import platform, read_model_description, sharedLibraryExtension
+
+    path = Path(path)
+    if not path.is_file():
+        raise FMUFileError(f"{path}: no such FMU file")
+    if not zipfile.is_zipfile(path):
+        raise FMUFileError(f"{path}: not an FMU (not a zip archive)")
+    names = _check_archive(path)
+    _check_kind(path)
+    try:
+        md = read_model_description(path, validate=False)
+    except Exception as exc:  # fmpy raises bare exceptions for malformed archives
+        raise FMUFileError(f"{path}: cannot read modelDescription.xml: {exc}") from None
+    if md.fmiVersion != "2.0":
+        raise FMUFileError(f"{path}: FMI version {md.fmiVersion}; expected an FMI 2.0 FMU")
+    if md.coSimulation is None:
+        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
+    identifier = md.coSimulation.modelIdentifier
+    binary = f"binaries/{platform}/{identifier}{sharedLibraryExtension}"
+    if binary not in names:
+        present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
+        raise FMUFileError(
+            f"{path}: no binary for this platform ({binary} is missing;"
+            f" the FMU has binaries for: {', '.join(present) or 'none'})"
+        )
+    recorded = f"resources/{GUID_RESOURCE}"
+    if recorded in names:
+        with zipfile.ZipFile(path) as archive:
+            built_guid = archive.read(recorded).decode("utf-8", "replace").strip()
+        if built_guid != md.guid:
+            raise FMUFileError(
+                f"{path}: GUID mismatch: modelDescription.xml has {md.guid}, the FMU was built"
+                f" as {built_guid} (the model description belongs to another build)"
+            )
+    variables = tuple(
+        FmuVariable(
+            name=v.name,
+            vr=int(v.valueReference),
+            type=v.type,
+            causality=v.causality or "local",
+            variability=v.variability or "continuous",
+            start=v.start,
+        )
+        for v in md.modelVariables
+    )
+    return FmuInfo(path, md.coSimulation.modelIdentifier, md.guid, variables)
+
+
+@dataclass(frozen=True)
+class LogRecord:
+    """One message an FMU sent to the logger callback."""
+
+    instance: str
+    status: int
+    category: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"[{self.instance}] {status_label(self.status)}: {self.message}"
+
+
+class LoadedFMU:
+    """An instantiated FMU2Slave, its log, and the folder it was extracted to.
+
+    ``log`` collects every message; messages with a status of at least
+    ``echo_level`` (default WARNING) are also written to ``stream`` (None:
+    the current ``sys.stderr``; ``echo_level`` above 5 silences the echo).
+    """
+
+    def __init__(
+        self, info: FmuInfo, instance_name: str, stream: TextIO | None = None, echo_level: int = 1
+    ) -> None:
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave
+
+        self.info = info
+        self.instance_name = instance_name
+        self.log: list[LogRecord] = []
+        self.stream = stream
+        self.echo_level = echo_level
+        self.worst_status = 0
+        self._unzip_dir = Path(tempfile.mkdtemp(prefix=f"ppc_cosim_{instance_name}_"))
+        self._key, self._callbacks = _make_callbacks(self)
+        try:
+            extract(info.path, self._unzip_dir)
+            self.fmu = FMU2Slave(
+                guid=info.guid,
+                unzipDirectory=str(self._unzip_dir),
+                modelIdentifier=info.model_identifier,
+                instanceName=instance_name,
+            )
+        except Exception as exc:
+            _SINKS.pop(self._key, None)
+            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            raise FMUFileError(f"{info.path}: cannot load the FMU's binary: {exc}") from None
+        self._instantiated = False
+        try:
+            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception:
+            _SINKS.pop(self._key, None)
+            self.fmu.freeLibrary()
+            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            raise FMUFileError(
+                f"{info.path}: fmi2Instantiate failed for instance {instance_name}"
+                + (f": {self.log[-1].message}" if self.log else "")
+            ) from None
+        self._instantiated = True
+        _compensate_pythonfmu_decref(self._unzip_dir)
+
+    @property
+    def component(self):
+        """The fmi2Component pointer (for raw calls)."""
+        return self.fmu.component
+
+    def _on_message(self, status: int, category: str, message: str) -> None:
+        record = LogRecord(self.instance_name, status, category, message)
+        self.log.append(record)
+        if status >= self.echo_level:
+            print(str(record), file=self.stream or sys.stderr, flush=True)
+
+    def error_message(self, since: int = 0) -> str:
+        """The most informative message logged since index ``since``: the first error, else the last."""
+        recent = self.log[since:]
+        for record in recent:
+            if record.status >= 3:
+                return record.message
+        return recent[-1].message if recent else "(the FMU logged no message)"
+
+    def note_status(self, status: int) -> None:
+        """Remember the worst fmi2Status this instance returned."""
+        self.worst_status = max(self.worst_status, int(status))
+
+    @property
+    def failed(self) -> bool:
+        """True once the instance returned fmi2Error or fmi2Fatal (or logged an error in initialisation)."""
+        return self.worst_status >= 3
+
+    @property
+    def fatal(self) -> bool:
+        """True once the instance returned fmi2Fatal."""
+        return self.worst_status >= 4
+
+    def close(self, terminate: bool = True) -> None:
+        """End the instance as FMI 2.0 allows, then remove the extracted files.
+
+        Normal or after discard: fmi2Terminate and fmi2FreeInstance. After
+        fmi2Error: fmi2FreeInstance only. After fmi2Fatal no FMI function may
+        be called, so the instance is left as it is (pythonfmu 0.7.0 has in
+        fact already released its Python objects, and freeing it again
+        crashes the process later).
+        """
+        if self._instantiated and not self.fatal:
+            if terminate and not self.failed:
+                try:
+                    self.fmu.terminate()
+                except Exception as exc:  # a failing terminate must not hide the run's result
+                    self.note_status(getattr(exc, "status", 3))
+            if not self.fatal:
+                with contextlib.suppress(Exception):
+                    self.fmu.freeInstance()
+        self._instantiated = False
+        _SINKS.pop(self._key, None)
+        shutil.rmtree(self._unzip_dir, ignore_errors=True)
+
+
+def hold_stolen_reference(obj: object) -> None:
+    """Add one reference to ``obj`` that no object owns (Py_IncRef), for one that was stolen.
+
+    Not a list of keep-alive references: the garbage collector would count those as
+    references between collectable objects, and at interpreter exit it freed the
+    globals before their module was cleared (a crash in Py_Finalize).
+    """
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+
+
+def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
+    """Work around a reference-count bug of pythonfmu 0.7.0's binary (in-process Python hosts).
+
+    Its fmi2Instantiate (``findClass``) calls Py_DECREF on the borrowed
+    ``PyModule_GetDict`` of the slave module, so every instantiation takes
+    one reference from that module's ``__dict__``; after two or three
+    instantiations in one process the dict is freed while the module still
+    uses it, and the process crashes (segfault or "module ... has no
+    attribute ..."). Holding one extra reference per instantiation restores
+    the balance (:func:`hold_stolen_reference`). The package's own FMUs
+    balance it themselves (their entry module, see build.py); FMUs that are
+    not pythonfmu's have no slavemodule.txt.
+    """
+    marker = unzip_dir / "resources" / "slavemodule.txt"
+    if not marker.is_file():
+        return
+    module = sys.modules.get(marker.read_text(encoding="utf-8").strip())
+    if module is not None and ENTRY_MARKER not in module.__dict__:
+        hold_stolen_reference(module.__dict__)
+
+
+_SINKS: dict[int, LoadedFMU] = {}
+_NEXT_ID = itertools.count(1)
+_LOGGER = None
+
+
+def _dispatch(env, instance, status, category, message) -> None:
+    """The one logger callback: routes a message to its LoadedFMU by componentEnvironment.
+
+    fmpy's native logger proxy (which formats the printf-style message) keeps
+    a single Python logger for the whole process, the last one registered, so
+    a callback per instance would receive every instance's messages; the
+    componentEnvironment pointer it forwards tells them apart.
+    """
+    text = (message or b"").decode("utf-8", "replace").strip()
+    cat = (category or b"").decode("utf-8", "replace")
+    sink = _SINKS.get(int(env or 0))
+    if sink is not None:
+        sink._on_message(int(status), cat, text)
+    elif status >= 1:  # an FMU instantiated elsewhere with fmpy's proxy: show it like fmpy does
+        name = (instance or b"").decode("utf-8", "replace")
+        print(str(LogRecord(name, int(status), cat, text)), file=sys.stderr, flush=True)
+
+
+_PINNED = None
+
+
+def pin_logger() -> None:
+    """Make fmpy's native logger proxy call this module's logger again.
+
+    The proxy keeps one logger for the whole process, the one registered
+    last. fmpy's own ``FMU2Slave.instantiate()`` and ``simulate_fmu``
+    register a logger that dies with their FMU object, after which any FMU's
+    message would call freed memory and corrupt the process. Call this after
+    using those fmpy APIs; :func:`open_fmu` does it for every instance.
+    """
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    global _LOGGER, _PINNED
+    if _LOGGER is None:
+        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+    _PINNED = fmi2CallbackFunctions()
+    _PINNED.logger = _LOGGER
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(ctypes.byref(_PINNED))
+    except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
+        pass
+
+
+def _make_callbacks(sink: LoadedFMU):
+    """fmi2CallbackFunctions for one instance: the shared logger, and a componentEnvironment naming it."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    global _LOGGER
+    if _LOGGER is None:
+        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
+    key = next(_NEXT_ID)
+    _SINKS[key] = sink
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _LOGGER
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    callbacks.componentEnvironment = ctypes.c_void_p(key)
+    try:  # formats printf-style messages natively (the variadic part ctypes cannot pass)
+        from fmpy.logging import addLoggerProxy
+
+        addLoggerProxy(ctypes.byref(callbacks))
+    except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
+        pass
+    return key, callbacks
+
+
+def open_fmu(
+    path: str | Path, instance_name: str, stream: TextIO | None = None, echo_level: int = 1
+) -> LoadedFMU:
+    """Check, extract and instantiate one FMU file with logging on; see :class:`LoadedFMU`."""
+    return LoadedFMU(read_fmu_description(path), instance_name, stream=stream, echo_level=echo_level)

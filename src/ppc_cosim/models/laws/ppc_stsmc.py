@@ -1,0 +1,354 @@
+"""The proposed controller: prescribed performance + adaptive super-twisting (paper eqs. 11-28).
+
+Per joint (vectorised), with t counted from the first sample:
+
+    e = q - q_ref, de = dq - dq_ref                                     (eq. 11, rad, rad/s)
+    psi = (psi0 - psi_inf) exp(-mu t) + psi_inf                         (eq. 12, rad)
+    eps = e / psi,  s1 = 0.5 ln((eps + dl) / (du - eps))                (eq. 17, 1)
+    xi = (1 / (2 psi)) (1/(eps + dl) - 1/(eps - du))                    (under eq. 19, 1/rad)
+    theta1 = de - e dpsi/psi,  theta2 = -de dpsi/psi - e ddpsi/psi + e dpsi^2/psi^2
+    s2 = ds1/dt = xi theta1                                             (eq. 18, 1/s)
+    S = s2 - s2(0) + int sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3) dt   (eq. 22, 1/s)
+    u = -M^ xi^-1 (u_eq + u_r)                                          (eq. 26, N m)
+    u_eq = dxi theta1 + sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3) + xi (A - ddq_ref + theta2)
+    u_r = a1 sig(S)^(1/2) + a2 S + int (a3 sgn(S) + a4 S) dt
+    a1 = a10 sqrt(phi), a2 = a20 phi, a3 = a30 phi, a4 = a40 phi^2      (eq. 7)
+    dphi/dt = eps_phi if |S| >= delta_w else 0                          (eq. 6, one phi per joint)
+    phi <= phi_max (not in the paper; the default 1e6 never binds)
+
+with A = -M^^-1 (C^ dq + G^). The torque is evaluated as the nominal inverse
+dynamics of the commanded acceleration
+a = ddq_ref - theta2 - (dxi theta1 + sig(...)^(1/3) + u_r) / xi, which is
+eq. 26 term by term.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...errors import NonFiniteError, ParameterError, PrescribedPerformanceError
+from ..params import finite, positive
+from .common import (
+    ControlLaw,
+    ControlOutput,
+    GainConditionWarning,
+    OutputSpec,
+    check_elements,
+    parameter,
+)
+
+__all__ = ["PpcStsmcParameters", "PpcStsmc", "PerformanceSample", "lemma2_sides"]
+
+
+def lemma2_sides(a10: float, a20: float, a30: float, a40: float) -> tuple[float, float]:
+    """Both sides of Lemma 2's gain condition, eq. 8: 4 a30 a40 >= (8 a30 + 9 a10^2) a20^2."""
+    return 4.0 * a30 * a40, (8.0 * a30 + 9.0 * a10**2) * a20**2
+
+
+def _sgn(x: float) -> float:
+    """sgn(x) of eq. 1 for one number: 1, -1, or x itself for 0 and NaN."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x
+
+
+def _sig(x: float, exponent: float) -> float:
+    """sig(x)^a = |x|^a sgn(x) of eq. 2 for one number and a > 0 (sig(0) = 0; NaN stays NaN)."""
+    return math.copysign(abs(x) ** exponent, x)
+
+
+def _pairs(a, b):
+    """The elements of two per-joint vectors as pairs of floats."""
+    return zip(np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist(), strict=True)
+
+
+@dataclass(frozen=True)
+class PpcStsmcParameters:
+    """Gains of the proposed controller (paper Table 3; docs/paper-model.md section 4 for the illegible ones).
+
+    Per-joint fields take one value per joint or a scalar for every joint.
+    """
+
+    psi0: float | tuple[float, ...] = parameter(
+        (0.34, 0.15, 0.30), "rad", "Performance bound psi(0) (eq. 12), > psi_inf", per_joint=True
+    )
+    psi_inf: float | tuple[float, ...] = parameter(
+        0.001, "rad", "Performance bound psi(infinity) (eq. 12), > 0", per_joint=True
+    )
+    mu: float = parameter(1.5, "1/s", "Decay rate of the performance bound (eq. 12), > 0")
+    dl: float = parameter(1.0, "1", "Lower envelope factor: e > -dl psi (eq. 13), > 0")
+    du: float = parameter(1.0, "1", "Upper envelope factor: e < du psi (eq. 13), > 0")
+    rho1: float = parameter(50.0, "1/s4.5", "Sliding surface outer gain rho1 (eq. 22), > 0")
+    rho0: float = parameter(10.0, "1/s1.5", "Sliding surface inner gain rho0 (eq. 22), > 0")
+    eps_phi: float = parameter(3.0, "1/s", "Adaptation rate of phi (eq. 6), >= 0")
+    a10: float = parameter(2.0, "1/s1.5", "Super-twisting gain alpha10: a1 = a10 sqrt(phi) (eq. 7), > 0")
+    a20: float = parameter(6.0, "1/s", "Super-twisting gain alpha20: a2 = a20 phi (eq. 7), > 0")
+    a30: float = parameter(10.0, "1/s3", "Super-twisting gain alpha30: a3 = a30 phi (eq. 7), > 0")
+    a40: float = parameter(100.0, "1/s2", "Super-twisting gain alpha40: a4 = a40 phi^2 (eq. 7), > 0")
+    phi0: float = parameter(1.0, "1", "Initial adaptive gain phi(0) (eq. 6), > 0")
+    delta_w: float = parameter(0.001, "1/s", "Adaptation dead zone: phi grows while |S| >= delta_w, > 0")
+    phi_max: float = parameter(
+        1.0e6,
+        "1",
+        "Upper bound of phi, >= phi0 (not in the paper; the default never binds: phi grows at most"
+        " eps_phi per second; see docs/controllers.md for when a bound such as 20 is needed)",
+    )
+
+    def __post_init__(self) -> None:
+        psi0 = check_elements("psi0", self.psi0)
+        psi_inf = check_elements("psi_inf", self.psi_inf)
+        if psi0.size != psi_inf.size and 1 not in (psi0.size, psi_inf.size):
+            raise ParameterError("psi_inf", self.psi_inf, f"one value or {psi0.size} (as many as psi0)")
+        if np.any(psi0 <= psi_inf):
+            raise ParameterError("psi0", self.psi0, f"every element > psi_inf = {self.psi_inf!r}")
+        for name in ("mu", "dl", "du", "rho1", "rho0", "a10", "a20", "a30", "a40", "phi0", "delta_w"):
+            positive(name, getattr(self, name))
+        if finite("eps_phi", self.eps_phi) < 0.0:
+            raise ParameterError("eps_phi", self.eps_phi, "a number >= 0")
+        if positive("phi_max", self.phi_max) < self.phi0:
+            raise ParameterError("phi_max", self.phi_max, f"a number >= phi0 = {self.phi0:g}")
+
+    def lemma2(self) -> tuple[float, float]:
+        """(4 a30 a40, (8 a30 + 9 a10^2) a20^2): eq. 8 holds when the first is >= the second."""
+        return lemma2_sides(self.a10, self.a20, self.a30, self.a40)
+
+    def lemma2_message(self) -> str | None:
+        """The warning text if eq. 8 is violated, else None (the paper's gains: 4000 < 4176)."""
+        lhs, rhs = self.lemma2()
+        if lhs >= rhs:
+            return None
+        return (
+            f"Lemma 2 gain condition (paper eq. 8) violated: 4 a30 a40 = {lhs:g} < "
+            f"(8 a30 + 9 a10^2) a20^2 = {rhs:g} (a10 = {self.a10:g}, a20 = {self.a20:g}, "
+            f"a30 = {self.a30:g}, a40 = {self.a40:g}); finite-time convergence of the "
+            "super-twisting reaching law is not guaranteed by Lemma 2"
+        )
+
+
+@dataclass(frozen=True)
+class PerformanceSample:
+    """The prescribed-performance quantities at one instant (per joint; eqs. 12-19)."""
+
+    psi: np.ndarray
+    dpsi: np.ndarray
+    ddpsi: np.ndarray
+    eps: np.ndarray
+    s1: np.ndarray
+    xi: np.ndarray
+    dxi: np.ndarray
+    theta1: np.ndarray
+    theta2: np.ndarray
+    s2: np.ndarray
+
+
+class PpcStsmc(ControlLaw):
+    """The proposed prescribed-performance adaptive super-twisting controller (eq. 26).
+
+    State: ``started``, ``t0`` (time of the first sample, where psi(t) starts),
+    ``s2_0`` (s2 at the first sample), the integral of the surface term of
+    eq. 22, the integral term of u_r and phi (per joint).
+
+    The first :meth:`compute` checks that the initial normalised error lies in
+    (-dl, du) (a ParameterError naming psi0[j] otherwise); later ones raise
+    :class:`PrescribedPerformanceError` once |eps| reaches the bound.
+    Constructing the law with gains that violate eq. 8 warns with
+    :class:`GainConditionWarning`.
+    """
+
+    parameters_class = PpcStsmcParameters
+    sliding_unit = "1/s"
+    sliding_description = "Sliding variable S of eq. 22"
+    extra_outputs = (
+        OutputSpec("psi", "rad", "Performance bound psi(t) (eq. 12) at the sample instant"),
+        OutputSpec("phi", "1", "Adaptive super-twisting gain phi (eq. 6) at the sample instant"),
+    )
+
+    def __init__(self, robot, params: PpcStsmcParameters | None = None) -> None:
+        super().__init__(robot, params)
+        self.psi0 = self.joint_vector("psi0")
+        self.psi_inf = self.joint_vector("psi_inf")
+        if np.any(self.psi0 <= self.psi_inf):
+            raise ParameterError("psi0", self.params.psi0, "every element > psi_inf")
+        # the time-independent factors of psi, dpsi/dt and d2psi/dt2 (eq. 12)
+        mu = self.params.mu
+        gap = self.psi0 - self.psi_inf
+        self._gap = gap.tolist()
+        self._psi_inf = self.psi_inf.tolist()
+        self._dpsi_gap = (-mu * gap).tolist()
+        self._ddpsi_gap = (mu**2 * gap).tolist()
+        message = self.params.lemma2_message()
+        if message is not None:
+            warnings.warn(message, GainConditionWarning, stacklevel=2)
+
+    # --- eqs. 12-19
+    def performance(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> PerformanceSample:
+        """psi and its derivatives, eps, s1, xi, dxi/dt, theta1, theta2 and s2 at ``elapsed`` s.
+
+        ``e`` must lie strictly inside the envelope (-dl psi, du psi) (else ParameterError).
+        """
+        joints = self._joint_samples(elapsed, e, de)
+        p = self.params
+        if not all(-p.dl < sample[3] < p.du for sample in joints):
+            raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
+        return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
+
+    def _joint_samples(self, elapsed: float, e, de) -> list[tuple[float, ...]]:
+        """:meth:`_joint_performance` of every joint at ``elapsed`` s."""
+        decay = math.exp(-self.params.mu * elapsed)
+        return [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
+
+    def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...]:
+        """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), as floats.
+
+        Outside the envelope only psi, its derivatives and eps are numbers, the rest NaN.
+        Plain floats: for a few joints this is several times cheaper than numpy on 3-vectors.
+        """
+        p = self.params
+        psi = self._gap[j] * decay + self._psi_inf[j]
+        dpsi = self._dpsi_gap[j] * decay
+        ddpsi = self._ddpsi_gap[j] * decay
+        eps = e / psi
+        lower = eps + p.dl  # > 0 inside the envelope
+        upper = p.du - eps  # > 0 inside the envelope
+        if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
+            return (psi, dpsi, ddpsi, eps) + (math.nan,) * 6
+        s1 = 0.5 * math.log(lower / upper)
+        g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
+        two_psi = 2.0 * psi
+        psi_sq = psi * psi
+        xi = g / two_psi
+        theta1 = de - e * dpsi / psi
+        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * (dpsi * dpsi) / psi_sq
+        deps = theta1 / psi  # (de psi - e dpsi) / psi^2
+        dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * (1.0 / (lower * lower) - 1.0 / (upper * upper))
+        return psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1
+
+    def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
+        """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
+        return np.array([self._joint_surface_rate(a, b) for a, b in _pairs(s1, s2)])
+
+    def _joint_surface_rate(self, s1: float, s2: float) -> float:
+        p = self.params
+        return _sig(p.rho1 * (_sig(s2, 1.5) + p.rho0 * s1), 1.0 / 3.0)
+
+    def _check_envelope(self, t: float, e: np.ndarray, eps: list[float]) -> None:
+        """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
+        p = self.params
+        lower, upper = -p.dl, p.du
+        j = next((j for j, value in enumerate(eps) if not lower < value < upper), None)  # a NaN too
+        if j is None:
+            return
+        if not self.started:
+            raise ParameterError(
+                f"psi0[{j + 1}]",
+                float(self.psi0[j]),
+                f"a bound with the initial error inside the envelope, -dl psi0 < e(0) < du psi0: "
+                f"e(0) = {e[j]:.6g} rad gives e/psi0 = {eps[j]:.6g}, outside (-{p.dl:g}, {p.du:g}); "
+                "the prescribed performance cannot hold from the start",
+            )
+        raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
+
+    def _compute(self, t, q, dq, q_ref, dq_ref, ddq_ref):
+        t0 = self.t0 if self.started else t
+        e = q - q_ref
+        de = dq - dq_ref
+        joints = self._joint_samples(t - t0, e, de)
+        self._check_envelope(t, e, [sample[3] for sample in joints])
+        s2_0 = self.s2_0.tolist() if self.started else [sample[9] for sample in joints]
+        per_joint = zip(
+            joints,
+            s2_0,
+            self.surface_integral.tolist(),
+            self.reaching_integral.tolist(),
+            self.phi.tolist(),
+            ddq_ref.tolist(),
+            strict=True,
+        )
+        try:
+            columns = [self._joint_reaching(*args) for args in per_joint]
+        except OverflowError:
+            raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
+        acceleration, S, psi, rate, reaching_rate, phi_rate = (
+            np.array(c) for c in zip(*columns, strict=True)
+        )
+        tau = self.computed_torque(q, dq, acceleration)
+        pending = {
+            "t0": t0,
+            "s2_0": s2_0,
+            "surface_rate": rate,
+            "reaching_rate": reaching_rate,
+            "phi_rate": phi_rate,
+        }
+        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": self.phi.copy()})
+        return output, pending
+
+    def _joint_reaching(
+        self,
+        sample: tuple[float, ...],
+        s2_start: float,
+        surface: float,
+        reaching: float,
+        phi: float,
+        ddq: float,
+    ) -> tuple[float, ...]:
+        """One joint's commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
+
+        ``sample`` is the joint's :meth:`_joint_performance`; returns (acceleration, S, psi, the
+        eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
+        """
+        p = self.params
+        psi, _, _, _, s1, xi, dxi, theta1, theta2, s2 = sample
+        rate = self._joint_surface_rate(s1, s2)
+        S = s2 - s2_start + surface
+        u_r = p.a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + p.a20 * phi * S + reaching
+        acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
+        reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
+        phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eps_phi while |S| >= delta_w
+        return acceleration, S, psi, rate, reaching_rate, phi_rate
+
+    def _integrate(self, h: float, pending: dict[str, Any]) -> None:
+        if not self.started:  # t0 and s2(0) are those of the first sample
+            self.t0 = float(pending["t0"])
+            self.s2_0 = np.array(pending["s2_0"])
+            self.started = True
+        self.surface_integral = self.surface_integral + h * pending["surface_rate"]
+        self.reaching_integral = self.reaching_integral + h * pending["reaching_rate"]
+        self.phi = np.minimum(self.phi + h * pending["phi_rate"], self.params.phi_max)
+
+    def initial_extras(self) -> dict[str, np.ndarray]:
+        """psi = psi0 and phi = phi(0) before the first sample."""
+        return {"psi": self.psi0.copy(), "phi": np.full(self.n, float(self.params.phi0))}
+
+    # --- state
+    def reset(self) -> None:
+        super().reset()
+        n = self.n
+        self.started = False
+        self.t0 = 0.0
+        self.s2_0 = np.zeros(n)
+        self.surface_integral = np.zeros(n)
+        self.reaching_integral = np.zeros(n)
+        self.phi = np.full(n, float(self.params.phi0))
+
+    def get_state(self) -> dict:
+        return {
+            "started": self.started,
+            "t0": self.t0,
+            "s2_0": self.s2_0.tolist(),
+            "surface_integral": self.surface_integral.tolist(),
+            "reaching_integral": self.reaching_integral.tolist(),
+            "phi": self.phi.tolist(),
+        }
+
+    def set_state(self, state: dict) -> None:
+        super().set_state(state)
+        self.started = bool(state["started"])
+        self.t0 = float(state["t0"])
+        for name in ("s2_0", "surface_integral", "reaching_integral", "phi"):
+            value = np.array(state[name], dtype=float)
+            if value.shape != (self.n,):
+                raise ParameterError(f"state {name}", state[name], f"{self.n} values")
+            setattr(self, name, value)

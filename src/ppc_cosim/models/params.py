@@ -1,0 +1,95 @@
+"""Validation helpers for the frozen parameter dataclasses.
+
+Each helper raises :class:`~ppc_cosim.errors.ParameterError` naming the
+field, the value and the allowed range, so that a wrong start value reaches
+the user as one line.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import ParameterError
+
+__all__ = ["finite", "positive", "in_open_interval", "vector", "positive_int", "all_finite"]
+
+
+def finite(field: str, value: object) -> float:
+    """``value`` as a finite float."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(field, value, "a real number") from None
+    if not math.isfinite(number):
+        raise ParameterError(field, value, "a finite real number")
+    return number
+
+
+def all_finite(array: np.ndarray) -> bool:
+    """True if no element of ``array`` is NaN or infinite.
+
+    For the short vectors of one step (a few joints), one Python pass over
+    ``tolist()`` costs about a fifth of ``np.isfinite(array).all()``.
+    """
+    return all(map(math.isfinite, array.ravel().tolist()))
+
+
+def positive(field: str, value: object) -> float:
+    """``value`` as a float > 0."""
+    number = finite(field, value)
+    if number <= 0.0:
+        raise ParameterError(field, value, "a number > 0")
+    return number
+
+
+def in_open_interval(field: str, value: object, low: float, high: float) -> float:
+    """``value`` as a float in the open interval (low, high)."""
+    number = finite(field, value)
+    if not low < number < high:
+        raise ParameterError(field, value, f"a number in the open interval ({low:g}, {high:g})")
+    return number
+
+
+def positive_int(field: str, value: object) -> int:
+    """``value`` as an int >= 1 (bools and non-integral floats rejected)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer | float):
+        raise ParameterError(field, value, "an integer >= 1")
+    if isinstance(value, float) and not value.is_integer():
+        raise ParameterError(field, value, "an integer >= 1")
+    if int(value) < 1:
+        raise ParameterError(field, value, "an integer >= 1")
+    return int(value)
+
+
+def vector(
+    field: str,
+    value: float | Sequence[float] | np.ndarray,
+    n: int,
+    *,
+    minimum: float | None = None,
+    strict: bool = False,
+) -> np.ndarray:
+    """``value`` as a finite float vector of length n (a scalar is broadcast).
+
+    With ``minimum``, every element must be >= minimum (> minimum if ``strict``).
+    """
+    try:
+        array = np.array(value, dtype=float)  # a copy: the caller's array stays writable
+    except (TypeError, ValueError):
+        raise ParameterError(field, value, f"a number or a sequence of {n} numbers") from None
+    if array.ndim == 0:
+        array = np.full(n, float(array))
+    if array.shape != (n,):
+        raise ParameterError(field, value, f"a number or a sequence of {n} numbers (one per joint)")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(field, value, "finite numbers")
+    if minimum is not None:
+        bad = array <= minimum if strict else array < minimum
+        if np.any(bad):
+            relation = ">" if strict else ">="
+            raise ParameterError(field, value, f"every element {relation} {minimum:g}")
+    array.setflags(write=False)
+    return array
