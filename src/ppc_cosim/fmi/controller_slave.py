@@ -3,7 +3,7 @@
 Variables (docs/fmu-interface.md): inputs q, dq, q_ref, dq_ref, ddq_ref; outputs
 tau, e, S and the law's extras (PPC_STSMC: psi, phi); one parameter per
 field of the law's parameters dataclass, with its default, unit and text,
-plus ``robot_description``.
+plus ``robot_description`` (:mod:`ppc_cosim.fmi.model_slave`).
 
 Sampled-data semantics: doStep(t, h) reads the inputs (their values at t),
 computes tau(t) and the diagnostics, advances the law's integrals (and phi)
@@ -16,15 +16,13 @@ psi = psi0 and phi = phi0.
 
 from __future__ import annotations
 
-import warnings
-from dataclasses import fields
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..models.laws.common import INPUT_NAMES, ControlLaw, ControlOutput, field_default
-from .slave import VectorSlave
+from ..models.laws.common import INPUT_NAMES, ControlLaw, ControlOutput
+from ..models.robot import RobotModel
+from .model_slave import ModelSlave, default_joint_vector
 
 __all__ = ["ControllerSlave", "default_joint_vector"]
 
@@ -37,24 +35,19 @@ _INPUT_TEXT = {
 }
 
 
-def default_joint_vector(value, n: int) -> np.ndarray:
-    """A per-joint default for n joints: a scalar is broadcast; a vector given for another
-    joint count (the paper's three) is replaced by its largest element on every joint."""
-    array = np.atleast_1d(np.asarray(value, dtype=float))
-    if array.size == n:
-        return array.copy()
-    return np.full(n, float(np.max(array)))
-
-
-class ControllerSlave(VectorSlave):
+class ControllerSlave(ModelSlave):
     """Thin FMI adapter of one :class:`~ppc_cosim.models.laws.common.ControlLaw` (set ``law_class``)."""
 
     law_class: ClassVar[type[ControlLaw]]
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**kwargs)
-        robot = self.load_robot()
-        n = self.n = robot.n
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        law_class = cls.__dict__.get("law_class")
+        if law_class is not None:  # the FMU's parameters are the law's
+            cls.parameters_class = law_class.parameters_class
+
+    def declare_variables(self, robot: RobotModel) -> None:
+        n = robot.n
         law_class = self.law_class
         self.law: ControlLaw | None = None
         for name in INPUT_NAMES:
@@ -72,41 +65,8 @@ class ControllerSlave(VectorSlave):
         for spec in law_class.extra_outputs:
             self.vector(spec.name, "output", spec.unit, spec.description)
 
-        self.per_joint: dict[str, bool] = {}
-        for item in fields(law_class.parameters_class):
-            default = field_default(item)
-            per_joint = bool(item.metadata.get("per_joint", False))
-            self.per_joint[item.name] = per_joint
-            unit, doc = item.metadata["unit"], item.metadata["doc"]
-            if per_joint:
-                setattr(self, item.name, default_joint_vector(default, n))
-                self.vector(item.name, "parameter", unit, doc)
-            else:
-                setattr(self, item.name, float(default))
-                self.scalar(item.name, "parameter", unit, doc)
-        self.scalar(
-            "robot_description", "parameter", None, "URDF file, relative to the resources folder", "string"
-        )
-
-    def parameters(self):
-        """The law's parameters dataclass from the current start values (validates them)."""
-        values = {}
-        for name, per_joint in self.per_joint.items():
-            value = getattr(self, name)
-            values[name] = tuple(float(v) for v in value) if per_joint else float(value)
-        return self.law_class.parameters_class(**values)
-
-    def setup(self) -> None:
-        robot = self.load_robot()
-        if robot.n != self.n:
-            raise ParameterError(
-                "robot_description", self.robot_description, f"a URDF with {self.n} joints (this FMU's size)"
-            )
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            self.law = self.law_class(robot, self.parameters())
-        for warning in caught:  # through the FMI logger only: the host shows it (no second copy)
-            self.warning(f"{self.instance_name}: {warning.message}")
+    def build(self, robot: RobotModel, params: Any) -> None:
+        self.law = self.law_class(robot, params)
         for name in self.output_names:
             setattr(self, name, np.zeros(self.n))
         for name, value in self.law.initial_extras().items():

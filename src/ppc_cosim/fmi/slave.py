@@ -17,7 +17,6 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from ..errors import PpcCosimError
-from ..models.robot import RobotModel
 from .model_description import complete_model_description
 
 __all__ = ["VectorSlave", "ROBOT_RESOURCE"]
@@ -45,7 +44,6 @@ class VectorSlave(Fmi2Slave):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.units: dict[str, str] = {}
-        self.robot_description = ROBOT_RESOURCE
         self.ready = False
         self.failed = False
         self.failure = ""
@@ -168,10 +166,6 @@ class VectorSlave(Fmi2Slave):
         if path.is_absolute() or self.resources is None:
             return path
         return Path(self.resources) / path
-
-    def load_robot(self) -> RobotModel:
-        """The robot of the ``robot_description`` parameter (resources-relative)."""
-        return RobotModel.from_urdf(self.resource_path(self.robot_description))
 
     def setup(self) -> None:  # pragma: no cover - overridden
         """Validate start values and build the model (at exit of initialisation)."""

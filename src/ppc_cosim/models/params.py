@@ -1,20 +1,62 @@
-"""Validation helpers for the frozen parameter dataclasses.
+"""Fields and validation helpers of the frozen parameter dataclasses.
 
-Each helper raises :class:`~ppc_cosim.errors.ParameterError` naming the
-field, the value and the allowed range, so that a wrong start value reaches
-the user as one line.
+:func:`parameter` makes a field that carries the unit and text the FMUs
+publish for it. Each validation helper raises
+:class:`~ppc_cosim.errors.ParameterError` naming the field, the value and the
+allowed range, so that a wrong start value reaches the user as one line.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import MISSING, Field, field
+from typing import Any
 
 import numpy as np
 
 from ..errors import ParameterError
 
-__all__ = ["finite", "positive", "in_open_interval", "vector", "positive_int", "all_finite"]
+__all__ = [
+    "parameter",
+    "field_default",
+    "finite",
+    "positive",
+    "in_open_interval",
+    "vector",
+    "positive_int",
+    "all_finite",
+]
+
+
+def parameter(
+    default: Any,
+    unit: str | None,
+    doc: str,
+    per_joint: bool = False,
+    joint_default: Callable[[int], Sequence[float]] | None = None,
+) -> Any:
+    """A dataclass field of a model's parameters, with the unit and text the FMUs publish.
+
+    ``unit`` is a key of the FMUs' BASE_UNITS (the gains with fractional SI
+    exponents have named units there, such as "1/s1.5"), None for an integer
+    or string field. ``per_joint`` fields take one value per joint (a scalar
+    is broadcast); ``joint_default(n)`` gives such a field's default values
+    for an n-joint robot when they depend on n (then ``default`` is None).
+    """
+    metadata: dict[str, Any] = {"unit": unit, "doc": doc, "per_joint": per_joint}
+    if joint_default is not None:
+        metadata["joint_default"] = joint_default
+    return field(default=default, metadata=metadata)
+
+
+def field_default(item: Field) -> Any:
+    """The default value of a dataclass field."""
+    if item.default is not MISSING:
+        return item.default
+    if item.default_factory is not MISSING:
+        return item.default_factory()
+    raise TypeError(f"parameter field {item.name} has no default")
 
 
 def finite(field: str, value: object) -> float:

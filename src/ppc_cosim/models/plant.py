@@ -17,10 +17,16 @@ from typing import Literal
 import numpy as np
 
 from ..errors import NonFiniteError, ParameterError
-from .params import all_finite, finite, positive, positive_int, vector
+from .params import all_finite, finite, parameter, positive, positive_int, vector
 from .robot import RobotModel
 
-__all__ = ["PlantParameters", "ManipulatorPlant", "PAPER_DISTURBANCE_AMPLITUDE", "INTEGRATORS"]
+__all__ = [
+    "PlantParameters",
+    "ManipulatorPlant",
+    "PAPER_DISTURBANCE_AMPLITUDE",
+    "INTEGRATORS",
+    "default_disturbance_amplitude",
+]
 
 PAPER_DISTURBANCE_AMPLITUDE = (4.0, 5.0, 6.0)
 """Table 2: tau_d = [4, 5, 6] sin(t) N m."""
@@ -34,6 +40,11 @@ DEFAULT_RK4_SUBSTEPS = 1
 """RK4 substeps per communication step; reversal-locating RK4 is exact to ~1e-12 at 1 ms (docs/choices.md)."""
 
 
+def default_disturbance_amplitude(n: int) -> tuple[float, ...]:
+    """The default A of tau_d = A sin(w t), N m: the paper's [4, 5, 6] for 3 joints, else zero."""
+    return PAPER_DISTURBANCE_AMPLITUDE if n == 3 else (0.0,) * n
+
+
 @dataclass(frozen=True)
 class PlantParameters:
     """Uncertainty and integration settings of the plant (paper Table 2).
@@ -43,17 +54,31 @@ class PlantParameters:
     3-joint arm and zero for any other arm.
     """
 
-    mismatch: float = 0.2
-    coulomb: float | tuple[float, ...] = 0.1
-    viscous: float | tuple[float, ...] = 2.0
-    disturbance_amplitude: float | tuple[float, ...] | None = None
-    disturbance_frequency: float = 1.0
-    integrator: Literal["rk4", "euler"] = "rk4"
-    substeps: int = DEFAULT_RK4_SUBSTEPS
-    max_joint_speed: float = 1.0e3
-    noise_q_std: float | tuple[float, ...] = 0.0
-    noise_dq_std: float | tuple[float, ...] = 0.0
-    noise_seed: int = 0
+    mismatch: float = parameter(0.2, "1", "Parameter mismatch: true M = M^/(1 - mismatch), < 1")
+    coulomb: float | tuple[float, ...] = parameter(
+        0.1, "N.m", "Coulomb friction coefficient, >= 0", per_joint=True
+    )
+    viscous: float | tuple[float, ...] = parameter(
+        2.0, "N.m.s/rad", "Viscous friction coefficient, >= 0", per_joint=True
+    )
+    disturbance_amplitude: float | tuple[float, ...] | None = parameter(
+        None,
+        "N.m",
+        "Disturbance amplitude A in A sin(w t)",
+        per_joint=True,
+        joint_default=default_disturbance_amplitude,
+    )
+    disturbance_frequency: float = parameter(1.0, "rad/s", "Disturbance angular frequency w")
+    integrator: Literal["rk4", "euler"] = parameter("rk4", None, "Integrator: 'rk4' or 'euler' (the paper's)")
+    substeps: int = parameter(DEFAULT_RK4_SUBSTEPS, None, "Integrator substeps per communication step, >= 1")
+    max_joint_speed: float = parameter(1.0e3, "rad/s", "Divergence guard: |dq| above it is an error")
+    noise_q_std: float | tuple[float, ...] = parameter(
+        0.0, "rad", "Sensor noise: std of the measured q, >= 0", per_joint=True
+    )
+    noise_dq_std: float | tuple[float, ...] = parameter(
+        0.0, "rad/s", "Sensor noise: std of the measured dq, >= 0", per_joint=True
+    )
+    noise_seed: int = parameter(0, None, "Sensor noise: seed of its generator, >= 0")
 
     def __post_init__(self) -> None:
         mismatch = finite("mismatch", self.mismatch)
@@ -110,7 +135,7 @@ class ManipulatorPlant:
         self.true_model = nominal.scaled(params.inertia_scale)
         amplitude = params.disturbance_amplitude
         if amplitude is None:
-            amplitude = PAPER_DISTURBANCE_AMPLITUDE if n == 3 else 0.0
+            amplitude = default_disturbance_amplitude(n)
         self._p = _Resolved(
             coulomb=vector("coulomb", params.coulomb, n, minimum=0.0),
             viscous=vector("viscous", params.viscous, n, minimum=0.0),

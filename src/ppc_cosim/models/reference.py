@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import PpcCosimError, RobotDescriptionError
-from .params import finite
+from .params import finite, parameter
 from .robot import RobotModel
 
 __all__ = [
@@ -32,14 +32,14 @@ __all__ = [
 class CartesianPath:
     """Coefficients of paper eq. 33 (m, m/s, rad/s)."""
 
-    x0: float = 0.85
-    vx: float = -0.01
-    y0: float = 0.2
-    ay: float = 0.2
-    wy: float = 0.5
-    z0: float = 0.7
-    az: float = 0.2
-    wz: float = 0.5
+    x0: float = parameter(0.85, "m", "x(t) = x0 + vx t: offset (paper eq. 33)")
+    vx: float = parameter(-0.01, "m/s", "x(t) = x0 + vx t: speed (paper eq. 33)")
+    y0: float = parameter(0.2, "m", "y(t) = y0 + ay sin(wy t): offset (paper eq. 33)")
+    ay: float = parameter(0.2, "m", "y(t) = y0 + ay sin(wy t): amplitude (paper eq. 33)")
+    wy: float = parameter(0.5, "rad/s", "y(t) = y0 + ay sin(wy t): angular frequency (paper eq. 33)")
+    z0: float = parameter(0.7, "m", "z(t) = z0 + az cos(wz t): offset (paper eq. 33)")
+    az: float = parameter(0.2, "m", "z(t) = z0 + az cos(wz t): amplitude (paper eq. 33)")
+    wz: float = parameter(0.5, "rad/s", "z(t) = z0 + az cos(wz t): angular frequency (paper eq. 33)")
 
     def __post_init__(self) -> None:
         for name in ("x0", "vx", "y0", "ay", "wy", "z0", "az", "wz"):

@@ -24,13 +24,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import MISSING, Field, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ...errors import NonFiniteError, ParameterError
-from ..params import all_finite, finite, vector
+from ..params import all_finite, field_default, finite, parameter, vector
 from ..robot import RobotModel
 
 __all__ = [
@@ -77,26 +77,7 @@ def guarded_power(error: np.ndarray, exponent: float, guard: float) -> np.ndarra
     return np.maximum(np.abs(error), guard) ** (exponent - 1.0)
 
 
-# --- parameter dataclasses -------------------------------------------------------------
-def parameter(default: Any, unit: str, doc: str, per_joint: bool = False) -> Any:
-    """A dataclass field of a law's parameters, with the unit and text the FMUs publish.
-
-    ``unit`` is a key of the FMUs' BASE_UNITS (the gains with fractional SI
-    exponents have named units there, such as "1/s1.5"). ``per_joint`` fields
-    take one value per joint (a scalar is broadcast).
-    """
-    return field(default=default, metadata={"unit": unit, "doc": doc, "per_joint": per_joint})
-
-
-def field_default(item: Field) -> Any:
-    """The default value of a dataclass field."""
-    if item.default is not MISSING:
-        return item.default
-    if item.default_factory is not MISSING:
-        return item.default_factory()
-    raise TypeError(f"parameter field {item.name} has no default")
-
-
+# --- parameter dataclasses (fields: ppc_cosim.models.params.parameter) ---------------------
 def check_elements(name: str, value: Any, *, minimum: float = 0.0, strict: bool = True) -> np.ndarray:
     """``value`` (a number or a sequence of numbers) as a finite 1-D array, each > minimum.
 
