@@ -4,10 +4,11 @@
 ``resources/``, a connector for every input, output and parameter, the
 scenario's connections, the units, the default experiment and an annotation
 with the master algorithm and communication step;
-``resources/start_values.ssv`` holds the scenario's start values
-(``instance.variable``), bound to the system. SSP 1.0 prescribes no master:
-the importing tool chooses (FMPy's ``simulate_ssp`` is a fixed-step Jacobi
-loop; see docs/other-tools.md, "SSP", for what it does differently).
+``resources/<instance>_start_values.ssv`` holds the scenario's start values
+of one instance (named as in its FMU), bound to its component. SSP 1.0
+prescribes no master: the importing tool chooses (FMPy's ``simulate_ssp`` is
+a fixed-step Jacobi loop; see docs/other-tools.md, "SSP", for what it does
+differently).
 """
 
 from __future__ import annotations

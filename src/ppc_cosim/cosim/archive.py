@@ -1,0 +1,42 @@
+"""Writing a zip archive atomically: staged beside its target, then moved onto it with ``os.replace``.
+
+A reader never sees a half-written archive (an FMU, an SSP): until the
+archive is complete the target keeps its old content, or does not exist.
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+__all__ = ["atomic_zip", "zip_folder"]
+
+
+@contextmanager
+def atomic_zip(path: str | Path) -> Iterator[zipfile.ZipFile]:
+    """A deflated :class:`zipfile.ZipFile` whose content replaces ``path`` when the block ends.
+
+    The archive is written to ``<path>.part`` (its parent folder created if
+    need be) and moved onto ``path`` with ``os.replace`` once closed; if the
+    block raises, the staged file is removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    staged = path.with_name(path.name + ".part")
+    try:
+        with zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as archive:
+            yield archive
+        os.replace(staged, path)
+    finally:
+        staged.unlink(missing_ok=True)
+
+
+def zip_folder(root: Path, path: str | Path) -> None:
+    """Write every file under ``root``, sorted, named relative to it, to the archive ``path`` (atomically)."""
+    with atomic_zip(path) as archive:
+        for file in sorted(root.rglob("*")):
+            if file.is_file():
+                archive.write(file, file.relative_to(root).as_posix())

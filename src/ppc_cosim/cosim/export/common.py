@@ -1,0 +1,39 @@
+"""What both exports share: their error, the run chosen, its FMUs' model descriptions, value literals."""
+
+from __future__ import annotations
+
+from ...errors import PpcCosimError
+from ..scenario import RunPlan, Scenario, plan_runs
+
+__all__ = ["ExportError", "literal", "read_descriptions", "select_run"]
+
+
+class ExportError(PpcCosimError):
+    """A scenario cannot be exported as asked."""
+
+
+def select_run(scenario: Scenario, controller: str | None = None) -> RunPlan:
+    """The run of ``scenario`` named ``controller`` (its FMU's file stem), or the first one."""
+    plans = plan_runs(scenario)
+    if controller is None:
+        return plans[0]
+    names = [plan.name for plan in plans]
+    if controller not in names:
+        raise ExportError(f"{scenario.path}: no run named {controller!r}; expected one of {', '.join(names)}")
+    return plans[names.index(controller)]
+
+
+def read_descriptions(plan: RunPlan) -> list:
+    """FMPy's ``ModelDescription`` of each instance's FMU, in plan order."""
+    from fmpy import read_model_description
+
+    return [read_model_description(str(spec.fmu), validate=False) for spec in plan.instances]
+
+
+def literal(value: object) -> str:
+    """A start value as written in XML: ``true``/``false``, a float's shortest round-trip repr, else str."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
