@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ppc_cosim.errors import PpcCosimError, RobotDescriptionError
-from ppc_cosim.models.paper import PSI0, paper_initial_state
+from ppc_cosim.models.paper import paper_initial_state
 from ppc_cosim.models.reference import CartesianPath, ReferenceTrajectory, inverse_3x3
 
 
@@ -61,9 +61,21 @@ def test_joint_velocity_and_acceleration_match_finite_differences(trajectory):
         np.testing.assert_allclose(sample.ddq, ddq_fd, atol=1e-10)
 
 
+def equation_33(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper's path p(t) (eq. 33) and its first two time derivatives, written out, m."""
+    p = [0.85 - 0.01 * t, 0.2 + 0.2 * np.sin(0.5 * t), 0.7 + 0.2 * np.cos(0.5 * t)]
+    dp = [-0.01, 0.1 * np.cos(0.5 * t), -0.1 * np.sin(0.5 * t)]
+    ddp = [0.0, -0.05 * np.sin(0.5 * t), -0.05 * np.cos(0.5 * t)]
+    return np.array(p), np.array(dp), np.array(ddp)
+
+
 def test_ee_reference_is_the_path(trajectory):
-    """ee_ref of a sample is the Cartesian path position."""
-    np.testing.assert_array_equal(trajectory.sample(4.0).ee, trajectory.path.position(4.0))
+    """ee_ref of a sample is eq. 33's position, and the path's derivatives are eq. 33's."""
+    for t in (0.0, 4.0, 13.3):
+        p, dp, ddp = equation_33(t)
+        np.testing.assert_allclose(trajectory.sample(t).ee, p, rtol=0, atol=1e-15)
+        for value, formula in zip(trajectory.path.derivatives(t), (p, dp, ddp), strict=True):
+            np.testing.assert_allclose(value, formula, rtol=0, atol=1e-15)
 
 
 def test_paper_initial_state(robot, trajectory):
@@ -71,7 +83,6 @@ def test_paper_initial_state(robot, trajectory):
     q0, dq0 = paper_initial_state(robot)
     sample = trajectory.sample(0.0)
     np.testing.assert_allclose(q0 - sample.q, [0.272, 0.12, 0.24], atol=1e-15)
-    np.testing.assert_allclose(q0 - sample.q, 0.8 * np.asarray(PSI0), atol=1e-15)
     np.testing.assert_array_equal(dq0, sample.dq)
 
 
@@ -107,7 +118,7 @@ def test_joint_rates_solve_the_jacobian_systems(trajectory, robot):
     for t in np.linspace(0.0, 20.0, 41):
         sample = trajectory.sample(t)
         jac = robot.ee_jacobian(sample.q)
-        _, dp, ddp = trajectory.path.derivatives(t)
+        _, dp, ddp = equation_33(t)
         dq = np.linalg.solve(jac, dp)
         np.testing.assert_allclose(sample.dq, dq, rtol=1e-12, atol=1e-14)
         ddq = np.linalg.solve(jac, ddp - robot.ee_jacobian_dot(sample.q, dq) @ dq)

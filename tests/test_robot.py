@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from ppc_cosim.errors import RobotDescriptionError
@@ -115,5 +114,4 @@ def test_missing_or_bad_urdf_is_a_clear_error(tmp_path):
 
 def test_pinocchio_gravity_is_standard(robot):
     """The model uses g = 9.81 m/s^2 along -z, as docs/paper-model.md fixes."""
-    np.testing.assert_allclose(robot.model.gravity.linear, [0, 0, -9.81])
-    assert isinstance(robot.model, pin.Model)
+    np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, -9.81])

@@ -11,143 +11,75 @@ from fmpy.fmi1 import FMICallException
 
 from ppc_cosim.cosim.fmu_loader import open_fmu
 
-VECTOR = lambda name, n=3: [f"{name}[{i}]" for i in range(1, n + 1)]  # noqa: E731
+H = 1e-3
 
 
-def vrs(loaded, names):
-    """Value references of the given scalar names."""
-    table = loaded.info.by_name()
-    return [table[name].vr for name in names]
-
-
-def initialise(loaded, start: dict | None = None) -> None:
-    """setupExperiment, start values, enter/exit initialisation."""
-    loaded.fmu.setupExperiment(startTime=0.0)
-    loaded.fmu.enterInitializationMode()
-    for name, value in (start or {}).items():
-        if isinstance(value, str):
-            loaded.fmu.setString(vrs(loaded, [name]), [value])
-        else:
-            loaded.fmu.setReal(vrs(loaded, [name]), [float(value)])
-    loaded.fmu.exitInitializationMode()
-
-
-def messages(loaded) -> str:
-    """Every message the instance logged, one per line."""
-    return "\n".join(record.message for record in loaded.log)
-
-
-def test_do_step_before_initialisation_is_refused(built_fmus):
+def test_do_step_before_initialisation_is_refused(open_fmu_instance, built_fmus):
     """doStep before initialisation returns fmi2Discard with a message, and the instance can be freed."""
-    plant = open_fmu(built_fmus["Manipulator"], "plant", echo_level=9)
+    plant = open_fmu_instance(built_fmus["Manipulator"], "plant", initialise=False)
     with pytest.raises(FMICallException) as info:
-        plant.fmu.doStep(0.0, 1e-3)
+        plant.slave.doStep(0.0, H)
     assert info.value.status == 2
-    assert "doStep called before initialisation completed" in messages(plant)
-    plant.close()
+    assert "doStep called before initialisation completed" in plant.text
 
 
-def test_exit_without_enter_and_step_after_terminate_are_refused(built_fmus):
-    """exitInitializationMode without enter, and doStep after terminate, are logged errors, not crashes."""
-    plant = open_fmu(built_fmus["Manipulator"], "plant", echo_level=9)
-    plant.fmu.setupExperiment(startTime=0.0)
-    plant.fmu.exitInitializationMode()
-    assert "exitInitializationMode called in the instantiated state" in messages(plant)
+def test_exit_without_enter_is_refused(open_fmu_instance, built_fmus):
+    """exitInitializationMode without enterInitializationMode is a logged error, then doStep is refused."""
+    plant = open_fmu_instance(built_fmus["Manipulator"], "plant", initialise=False)
+    plant.slave.setupExperiment(startTime=0.0)
+    plant.slave.exitInitializationMode()
+    assert "exitInitializationMode called in the instantiated state" in plant.text
     with pytest.raises(FMICallException):
-        plant.fmu.doStep(0.0, 1e-3)
-    plant.close()
+        plant.slave.doStep(0.0, H)
 
-    plant = open_fmu(built_fmus["Manipulator"], "plant2", echo_level=9)
-    initialise(plant)
-    plant.fmu.doStep(0.0, 1e-3)
-    final = plant.fmu.getReal(vrs(plant, VECTOR("q")))
-    plant.fmu.terminate()
+
+def test_step_after_terminate_is_refused_and_outputs_stay_readable(open_fmu_instance, built_fmus):
+    """doStep after terminate is a logged error; fmi2GetReal still returns the final values (FMI 2.0)."""
+    plant = open_fmu_instance(built_fmus["Manipulator"], "plant")
+    plant.slave.doStep(0.0, H)
+    final = list(plant.get("q"))
+    plant.slave.terminate()
     with pytest.raises(FMICallException):
-        plant.fmu.doStep(1e-3, 1e-3)
-    assert "doStep called after terminate" in messages(plant)
-    # FMI 2.0 allows fmi2GetReal in the terminated state: it returns the final values.
-    assert plant.fmu.getReal(vrs(plant, VECTOR("q"))) == final
-    plant.fmu.freeInstance()
-    plant._instantiated = False
-    plant.close()
+        plant.slave.doStep(H, H)
+    assert "doStep called after terminate" in plant.text
+    assert list(plant.get("q")) == final
+    plant.slave.freeInstance()
+    plant.loaded._instantiated = False  # freed here: the loader must not free it again
 
 
-def run_closed_loop(plant, controller, reference, steps: int) -> np.ndarray:
-    """The paper's loop for ``steps`` steps of 1 ms; rows of q and tau."""
-    q_vr, dq_vr = vrs(plant, VECTOR("q")), vrs(plant, VECTOR("dq"))
-    ref_vr = vrs(reference, VECTOR("q_ref") + VECTOR("dq_ref") + VECTOR("ddq_ref"))
-    c_in = vrs(
-        controller, VECTOR("q") + VECTOR("dq") + VECTOR("q_ref") + VECTOR("dq_ref") + VECTOR("ddq_ref")
-    )
-    tau_c, tau_p = vrs(controller, VECTOR("tau")), vrs(plant, VECTOR("tau"))
-    rows = []
-    for k in range(steps):
-        t = k * 1e-3
-        y = plant.fmu.getReal(q_vr) + plant.fmu.getReal(dq_vr) + reference.fmu.getReal(ref_vr)
-        controller.fmu.setReal(c_in, y)
-        controller.fmu.doStep(t, 1e-3)
-        tau = controller.fmu.getReal(tau_c)
-        plant.fmu.setReal(tau_p, tau)
-        plant.fmu.doStep(t, 1e-3)
-        reference.fmu.doStep(t, 1e-3)
-        rows.append(y[:3] + tau)
-    return np.array(rows)
-
-
-def test_reset_and_rerun_gives_bit_identical_results(built_fmus):
+def test_reset_and_rerun_gives_bit_identical_results(closed_loop, paper_loop_fmus):
     """fmi2Reset then the same start values and steps reproduce the first run bit for bit."""
-    start = {"integrator": "euler"}
-    fmus = [
-        open_fmu(built_fmus[n], n.lower(), echo_level=9) for n in ("Manipulator", "PPC_STSMC", "Reference")
-    ]
-    plant, controller, reference = fmus
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        initialise(plant, start)
-        initialise(controller)
-        initialise(reference)
-        first = run_closed_loop(plant, controller, reference, 300)
-        for loaded in fmus:
-            loaded.fmu.reset()
-        initialise(plant, start)
-        initialise(controller)
-        initialise(reference)
-        second = run_closed_loop(plant, controller, reference, 300)
-    for loaded in fmus:
-        loaded.close()
-    assert np.max(np.abs(first[-1, 3:])) > 1.0, "the loop must produce torques"
+        loop = closed_loop(paper_loop_fmus("PPC_STSMC"), sets={"plant": {"integrator": "euler"}})
+        first = loop.run(300)
+        loop.reset()
+        second = loop.run(300)
+    assert np.max(np.abs(first[-1, 1:4])) > 1.0, "the loop must produce torques"
     np.testing.assert_array_equal(first, second)
 
 
-def test_two_instances_of_one_fmu_are_independent(built_fmus):
+def test_two_instances_of_one_fmu_are_independent(open_fmu_instance, built_fmus):
     """Two Manipulator instances stepped interleaved with different torques each match a solo run."""
+    path = built_fmus["Manipulator"]
 
     def solo(tau, start=None):
-        plant = open_fmu(built_fmus["Manipulator"], "solo", echo_level=9)
-        initialise(plant, start)
+        plant = open_fmu_instance(path, "solo", start)
         for k in range(100):
-            plant.fmu.setReal(vrs(plant, VECTOR("tau")), tau)
-            plant.fmu.doStep(k * 1e-3, 1e-3)
-        q = plant.fmu.getReal(vrs(plant, VECTOR("q")))
-        plant.close()
-        return q
+            plant.set("tau", tau)
+            plant.slave.doStep(k * H, H)
+        return list(plant.get("q"))
 
-    a = open_fmu(built_fmus["Manipulator"], "a", echo_level=9)
-    b = open_fmu(built_fmus["Manipulator"], "b", echo_level=9)
-    initialise(a, {"mismatch": 0.1})
-    initialise(b)
+    a = open_fmu_instance(path, "a", {"mismatch": 0.1})
+    b = open_fmu_instance(path, "b")
     tau_a, tau_b = [0.0, 300.0, 40.0], [5.0, 200.0, 30.0]
     for k in range(100):
-        a.fmu.setReal(vrs(a, VECTOR("tau")), tau_a)
-        b.fmu.setReal(vrs(b, VECTOR("tau")), tau_b)
-        a.fmu.doStep(k * 1e-3, 1e-3)
-        b.fmu.doStep(k * 1e-3, 1e-3)
-    q_b = b.fmu.getReal(vrs(b, VECTOR("q")))
-    q_a = a.fmu.getReal(vrs(a, VECTOR("q")))
-    a.close()
-    b.close()
-    assert q_b == solo(tau_b)
-    assert q_a == solo(tau_a, {"mismatch": 0.1})
+        a.set("tau", tau_a)
+        b.set("tau", tau_b)
+        a.slave.doStep(k * H, H)
+        b.slave.doStep(k * H, H)
+    assert list(b.get("q")) == solo(tau_b)
+    assert list(a.get("q")) == solo(tau_a, {"mismatch": 0.1})
 
 
 def resident_mib() -> float:
@@ -156,7 +88,7 @@ def resident_mib() -> float:
         return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
-def test_200_instantiate_run_free_cycles_keep_memory_bounded(built_fmus):
+def test_200_instantiate_run_free_cycles_keep_memory_bounded(fmu_instance_class, built_fmus):
     """200 cycles of instantiate, 10 steps, free (plant and controller) grow RSS by < 8 MiB after warm-up.
 
     8 MiB over 180 cycles is 45 KiB a cycle: leaking one extracted FMU (~700 KiB)
@@ -166,16 +98,12 @@ def test_200_instantiate_run_free_cycles_keep_memory_bounded(built_fmus):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for cycle in range(200):
-            fmus = [
-                open_fmu(built_fmus[n], f"{n}{cycle}", echo_level=9) for n in ("Manipulator", "PPC_STSMC")
-            ]
-            for loaded in fmus:
-                initialise(loaded)
+            fmus = [fmu_instance_class(built_fmus[n], f"{n}{cycle}") for n in ("Manipulator", "PPC_STSMC")]
             for k in range(10):
-                for loaded in fmus:
-                    loaded.fmu.doStep(k * 1e-3, 1e-3)
-            for loaded in fmus:
-                loaded.close()
+                for instance in fmus:
+                    instance.slave.doStep(k * H, H)
+            for instance in fmus:
+                instance.close()
             if cycle in (19, 199):
                 samples[cycle] = resident_mib()
     assert samples[199] - samples[19] < 8.0, samples

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
 from ppc_cosim.models.paper import paper_initial_state
 from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
@@ -17,40 +15,14 @@ Q_STD = (1e-3, 2e-3, 0.0)
 DQ_STD = (0.01, 0.0, 0.05)
 
 
-def _run(path, start: dict, steps: int = STEPS) -> dict[str, np.ndarray]:
-    """Step the FMU with zero torque; return q, dq, ee at t0 and after every step, shape (steps + 1, 3)."""
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    slave = FMU2Slave(
-        guid=md.guid,
-        unzipDirectory=extract(path),
-        modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="plant",
-    )
-    slave.instantiate()
-    try:
-        slave.setupExperiment(startTime=0.0)
-        slave.enterInitializationMode()
-        for name, value in start.items():
-            if isinstance(value, int):
-                slave.setInteger([vr[name]], [value])
-            elif isinstance(value, str):
-                slave.setString([vr[name]], [value])
-            else:
-                slave.setReal([vr[name]], [float(value)])
-        slave.exitInitializationMode()
-        refs = {key: [vr[f"{key}[{i}]"] for i in (1, 2, 3)] for key in ("q", "dq", "ee")}
-        out = {key: np.empty((steps + 1, 3)) for key in refs}
-        for k in range(steps + 1):
-            if k:
-                slave.doStep(
-                    currentCommunicationPoint=(k - 1) * H, communicationStepSize=H
-                )  # raises if not OK
-            for key, ref in refs.items():
-                out[key][k] = slave.getReal(ref)
-        slave.terminate()
-    finally:
-        slave.freeInstance()
+def _run(instance, steps: int = STEPS) -> dict[str, np.ndarray]:
+    """Step the FMU with zero torque; q, dq, ee at t0 and after every step, shape (steps + 1, 3)."""
+    out = {key: np.empty((steps + 1, 3)) for key in ("q", "dq", "ee")}
+    for k in range(steps + 1):
+        if k:
+            instance.slave.doStep((k - 1) * H, H)  # raises if not OK
+        for key, rows in out.items():
+            rows[k] = instance.get(key)
     return out
 
 
@@ -63,23 +35,28 @@ def _noise(seed: int) -> dict:
 
 
 @pytest.fixture(scope="module")
-def manipulator(built_fmus):
-    """The Manipulator FMU of this session, which must declare the noise parameters."""
+def run_manipulator(built_fmus, fmu_instance_class):
+    """run_manipulator(start) -> the Manipulator's rows (_run) with those start values."""
     path = built_fmus["Manipulator"]
-    names = {v.name for v in read_model_description(path).modelVariables}
-    assert {"noise_seed", "noise_q_std[1]", "noise_dq_std[1]"} <= names
-    return path
+
+    def run(start: dict) -> dict[str, np.ndarray]:
+        instance = fmu_instance_class(path, "plant", start)
+        try:
+            return _run(instance)
+        finally:
+            instance.close()
+
+    return run
 
 
 @pytest.fixture(scope="module")
-def runs(manipulator):
+def runs(run_manipulator):
     """The noise-free run, two runs with seed 7 and one with seed 8 (2000 steps of 1 ms, zero torque)."""
-    path = manipulator
     return {
-        "clean": _run(path, {"integrator": "euler"}),
-        "seed7": _run(path, _noise(7)),
-        "seed7 again": _run(path, _noise(7)),
-        "seed8": _run(path, _noise(8)),
+        "clean": run_manipulator({"integrator": "euler"}),
+        "seed7": run_manipulator(_noise(7)),
+        "seed7 again": run_manipulator(_noise(7)),
+        "seed8": run_manipulator(_noise(8)),
     }
 
 
@@ -123,12 +100,12 @@ def test_fmu_noise_equals_the_python_plant_measurements(runs, robot):
         np.testing.assert_allclose(runs["seed7"]["dq"][k], dq, rtol=0, atol=1e-12)
 
 
-def test_zero_noise_is_identical_to_no_noise(manipulator, runs):
+def test_zero_noise_is_identical_to_no_noise(run_manipulator, runs):
     """Explicit zero standard deviations (any seed) give bit-identical outputs to the FMU's defaults."""
     start = {"integrator": "euler", "noise_seed": 123}
     for i in (1, 2, 3):
         start[f"noise_q_std[{i}]"] = 0.0
         start[f"noise_dq_std[{i}]"] = 0.0
-    zero = _run(manipulator, start)
+    zero = run_manipulator(start)
     for key in ("q", "dq", "ee"):
         np.testing.assert_array_equal(zero[key], runs["clean"][key])

@@ -127,7 +127,7 @@ class _FmpySspLoop:
 def test_fmpy_simulate_ssp_runs_the_exported_system(controller, paper_scenario, tmp_path):
     """simulate_ssp of the exported SSP equals, bit for bit, the scenario stepped with its semantics."""
     # FMPy's SSP runner cannot set the String integrator = "euler": this run keeps the plant's RK4.
-    path = paper_scenario([controller], stop=0.5, master="jacobi", plant_start="{ substeps = 1 }")
+    path = paper_scenario([controller], stop=0.5, master="jacobi", plant_start={"substeps": 1})
     ssp = _export(path, tmp_path / "system.ssp")
     parameters = fmpy_parameter_set(ssp)
     assert [(p.name, p.value) for p in parameters.parameters] == [("plant.substeps", "1")]

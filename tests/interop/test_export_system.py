@@ -28,13 +28,9 @@ def exported(paper_scenario, tmp_path):
     count = [0]
 
     def export(controller: str, stop: float, controller_start: dict | None = None):
-        path = paper_scenario([controller], stop=stop, master="gauss-seidel")
-        if controller_start:
-            text = path.read_text(encoding="utf-8")
-            values = ", ".join(f"{k} = {v!r}" for k, v in controller_start.items())
-            table = "[instances.controller]\n"
-            text = text.replace(table, f"{table}start = {{ {values} }}\n")
-            path.write_text(text, encoding="utf-8")
+        path = paper_scenario(
+            [controller], stop=stop, master="gauss-seidel", controller_start=controller_start
+        )
         count[0] += 1
         fmu = tmp_path / f"{controller}_{count[0]}_system.fmu"
         assert main(["export-system", str(path), "--master", "jacobi", "--out", str(fmu)]) == 0

@@ -12,38 +12,28 @@ SAVE_STEPS = 5000  # t = 5 s
 RERUN_STEPS = 1000  # to t = 6 s
 
 
-def loop_fmus(built_fmus, controller: str) -> dict:
-    if controller not in built_fmus:
-        pytest.skip(f"{controller} is not built")
-    return {
-        "plant": built_fmus["Manipulator"],
-        "reference": built_fmus["Reference"],
-        "controller": built_fmus[controller],
-    }
-
-
 def outputs(loop) -> dict[str, list[float]]:
     """Every Real output of every FMU of the loop (tau, e, S, psi, phi, q, dq, ee, q_ref, ...)."""
     result = {}
     for role, instance in loop.fmus.items():
-        names = [v.name for v in instance.description.modelVariables if v.causality == "output"]
-        result[role] = instance.slave.getReal([instance.vr[n] for n in names])
+        refs = [v.vr for v in instance.variables.values() if v.causality == "output"]
+        result[role] = instance.slave.getReal(refs)
     return result
 
 
 def test_every_fmu_declares_state_support(built_fmus):
     """Every FMU's model description says canGetAndSetFMUstate and canSerializeFMUstate."""
-    assert len(built_fmus) >= 2
+    assert sorted(built_fmus) == sorted(["Manipulator", "Reference", *CONTROLLERS])
     for name, path in built_fmus.items():
         cs = read_model_description(str(path)).coSimulation
         assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate, name
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
-def test_restore_at_5s_reruns_identically(built_fmus, closed_loop, controller):
+def test_restore_at_5s_reruns_identically(paper_loop_fmus, closed_loop, controller):
     """Saved at t = 5 s, run to 6 s, restored (in memory, and deserialised into fresh instances),
     the closed loop reruns to bit-identical rows and outputs."""
-    fmus = loop_fmus(built_fmus, controller)
+    fmus = paper_loop_fmus(controller)
     loop = closed_loop(fmus, h=H)
     loop.run(SAVE_STEPS, first_row=False)
     saved = loop.get_states()
@@ -66,10 +56,10 @@ def test_restore_at_5s_reruns_identically(built_fmus, closed_loop, controller):
     assert outputs(fresh) == first_outputs
 
 
-def test_controller_state_matters(built_fmus, closed_loop):
+def test_controller_state_matters(paper_loop_fmus, closed_loop):
     """Restoring plant and reference but not PPC_STSMC's state (integrals, phi) changes the rerun,
     so the identity above depends on the controller's state being restored."""
-    loop = closed_loop(loop_fmus(built_fmus, "PPC_STSMC"), h=H)
+    loop = closed_loop(paper_loop_fmus("PPC_STSMC"), h=H)
     loop.run(2000, first_row=False)
     saved = loop.get_states()
     first = loop.run(200)

@@ -84,7 +84,7 @@ def test_libcosim_reports_a_start_value_the_fmu_rejects(paper_scenario, tmp_path
     libcosim does not treat an error the FMU logs in initialisation as a failure (the FMPy
     master does): the run fails at the plant's first doStep, so row 0 (the initial state) is kept.
     """
-    path = paper_scenario(["SMC"], stop=0.01, plant_start='{ integrator = "bogus" }')
+    path = paper_scenario(["SMC"], stop=0.01, plant_start={"integrator": "bogus"})
     (result,) = run_scenario(load_scenario(path), tmp_path, engine="libcosim", show_progress=False)
     assert result.status == "failed"
     assert "libcosim step failed at t = 0 s" in result.message and "plant" in result.message

@@ -16,8 +16,6 @@ from ppc_cosim.cosim.build import RECIPES
 @pytest.mark.parametrize("name", [r.name for r in RECIPES])
 def test_built_fmu_has_no_problem(built_fmus, name):
     """fmpy's validate_fmu and the project's checks find no problem in the built FMU."""
-    if name not in built_fmus:
-        pytest.skip(f"{name} is not built (its script is missing)")
     assert problems_of(built_fmus[name]) == []
 
 

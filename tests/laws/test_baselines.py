@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ppc_cosim.errors import ParameterError
-from ppc_cosim.models.laws import LAWS, FtsmcParameters, Smc, SmcParameters, Tsmc, TsmcParameters
+from ppc_cosim.models.laws import LAWS, FtsmcParameters, SmcParameters, TsmcParameters
 from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 
 BASELINES = ["SMC", "TSMC", "FTSMC"]
@@ -41,15 +41,16 @@ def test_surface_derivative_matches_finite_differences(name, make_law):
 @pytest.mark.parametrize("name", BASELINES)
 def test_equivalent_control_is_exact_on_the_nominal_model(name, make_law, robot, reference):
     """On the nominal robot the torque gives dS/dt = -K sgn(S) - K2 S exactly (nominal equivalent control)."""
-    changes = {"linear_gain": (1.0, 2.0, 3.0)}
-    law = make_law(name, LAWS[name].parameters_class(**changes))
+    K, K2 = np.array([4.0, 2.5, 8.5]), np.array([1.0, 2.0, 3.0])
+    law = make_law(name, LAWS[name].parameters_class(switching_gain=tuple(K), linear_gain=tuple(K2)))
     sample = reference.sample(1.0)
     e, de, _ = error_trajectory(0.5)
     q, dq = sample.q + e, sample.dq + de
     output = law.compute(1.0, q, dq, sample.q, sample.dq, sample.ddq)
     ddq = robot.forward_dynamics(q, dq, output.tau)
-    dS = ddq - sample.ddq + law.surface(e, de)[1]
-    expected = -law.switching_gain * np.sign(output.S) - law.linear_gain * output.S
+    dS = ddq - sample.ddq + law.surface(e, de)[1]  # surface rate: the finite-difference test above
+    assert np.all(output.S != 0.0)
+    expected = -K * np.sign(output.S) - K2 * output.S
     np.testing.assert_allclose(dS, expected, rtol=1e-9, atol=1e-9)
 
 
@@ -106,9 +107,17 @@ def test_parameter_validation_names_field_value_and_range(params_class, changes,
     assert expected in str(info.value)
 
 
-def test_baselines_are_stateless(robot):
-    """The baselines keep no internal state: get_state() is empty and reset() changes nothing."""
-    for law in (Smc(robot), Tsmc(robot)):
-        assert law.get_state() == {}
-        law.reset()
-        assert law.get_state() == {}
+@pytest.mark.parametrize("name", BASELINES)
+def test_baselines_are_stateless(name, make_law, reference):
+    """A baseline's torque depends only on the sample's inputs: after 200 steps it equals a fresh law's."""
+    used, fresh = make_law(name), make_law(name)
+    for k in range(200):
+        sample = reference.sample(k * 1e-3)
+        e, de, _ = error_trajectory(k * 1e-3)
+        used.compute(k * 1e-3, sample.q + e, sample.dq + de, sample.q, sample.dq, sample.ddq)
+        used.advance(1e-3)
+    sample = reference.sample(0.2)
+    e, de, _ = error_trajectory(0.5)
+    inputs = (0.2, sample.q + e, sample.dq + de, sample.q, sample.dq, sample.ddq)
+    np.testing.assert_array_equal(used.compute(*inputs).tau, fresh.compute(*inputs).tau)
+    assert used.get_state() == {}

@@ -11,8 +11,10 @@ from hypothesis import strategies as st
 
 from ppc_cosim.errors import PrescribedPerformanceError
 from ppc_cosim.models.laws import LAWS, GainConditionWarning
-from ppc_cosim.models.paper import PSI0
 from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
+
+PSI0 = np.array([0.34, 0.15, 0.30])
+"""psi(0) of Table 3, rad."""
 
 # The claim is tested for |e(0)| <= 0.8 psi0, the paper's own start. Closer to the bound the
 # 1 ms sampled-data loop can step across it: hypothesis found e2(0) = 0.875 psi0 with a 2 N m
@@ -37,7 +39,7 @@ def test_random_start_and_disturbance_keep_the_envelope(robot, reference, eps0, 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GainConditionWarning)
         law = LAWS["PPC_STSMC"](robot)
-    psi0, psi_inf, mu = np.asarray(PSI0), 0.001, 1.5
+    psi0, psi_inf, mu = PSI0, 0.001, 1.5
     start = reference.sample(0.0)
     nominal = PlantParameters(
         mismatch=0.0,
@@ -73,7 +75,7 @@ def test_start_very_close_to_the_bound_can_fail_at_1_ms(robot, reference):
         law = LAWS["PPC_STSMC"](robot)
     start = reference.sample(0.0)
     nominal = PlantParameters(mismatch=0.0, coulomb=0.0, viscous=0.0, disturbance_amplitude=0.0)
-    q0 = start.q + np.array([0.0, 0.0, 0.945]) * np.asarray(PSI0)
+    q0 = start.q + np.array([0.0, 0.0, 0.945]) * PSI0
     plant = ManipulatorPlant(robot, nominal, q0=q0, dq0=start.dq)
     with pytest.raises(PrescribedPerformanceError, match="joint 3") as info:
         for k in range(1000):

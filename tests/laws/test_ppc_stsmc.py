@@ -8,16 +8,16 @@ import warnings
 import numpy as np
 import pytest
 
-from ppc_cosim.cosim import metrics
 from ppc_cosim.errors import NonFiniteError, ParameterError, PrescribedPerformanceError
 from ppc_cosim.models.laws import GainConditionWarning, PpcStsmc, PpcStsmcParameters, sig
-from ppc_cosim.models.paper import PSI0
 from ppc_cosim.models.plant import PlantParameters
 
 NOMINAL_PLANT = PlantParameters(
     mismatch=0.0, coulomb=0.0, viscous=0.0, disturbance_amplitude=0.0, integrator="euler", substeps=1
 )
 PAPER_PLANT = PlantParameters(integrator="euler", substeps=1)
+PSI0 = np.array([0.34, 0.15, 0.30])
+"""psi(0) of Table 3, rad."""
 
 
 def error_trajectory(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -107,10 +107,16 @@ def test_per_joint_floats_match_a_vectorised_numpy_transcription(law):
         np.testing.assert_allclose(law.surface_rate(sample.s1, sample.s2), rate, rtol=1e-13)
 
 
-def test_performance_outside_the_envelope_is_refused(law):
-    """performance() of an error on or beyond the bound raises ParameterError naming e."""
-    with pytest.raises(ParameterError, match="e"):
-        law.performance(0.0, np.array([0.34, 0.0, 0.0]), np.zeros(3))
+@pytest.mark.parametrize("error", [[0.34, 0.0, 0.0], [0.0, -0.15, 0.0], [0.0, 0.0, 0.5]])
+def test_performance_outside_the_envelope_is_refused(law, error):
+    """An error on the bound (e = +-psi0) or beyond is a ParameterError on e saying why; just inside, none."""
+    with pytest.raises(ParameterError) as info:
+        law.performance(0.0, np.array(error), np.zeros(3))
+    assert info.value.field == "e" and info.value.value == error
+    expected = "errors strictly inside -dl psi < e < du psi"
+    assert str(info.value) == f"e = {error!r} is invalid: expected {expected}"
+    inside = np.array(error) * (1.0 - 1e-9) * np.array([1.0, 1.0, 0.6])
+    assert np.all(np.abs(law.performance(0.0, inside, np.zeros(3)).eps) < 1.0)
 
 
 def test_performance_function_and_transformation_of_eqs_12_and_17(law):
@@ -122,7 +128,7 @@ def test_performance_function_and_transformation_of_eqs_12_and_17(law):
     np.testing.assert_allclose(late.psi, 0.001, rtol=1e-12)
     e = np.array([0.2, -0.1, 0.05])
     sample = law.performance(0.0, e, zero)
-    np.testing.assert_allclose(np.tanh(sample.s1), e / np.asarray(PSI0), rtol=1e-12)
+    np.testing.assert_allclose(np.tanh(sample.s1), e / PSI0, rtol=1e-12)
 
 
 def test_torque_is_eq_26_term_by_term(law, robot, reference, closed_loop):
@@ -183,11 +189,11 @@ def test_nominal_robot_stays_in_the_envelope_and_converges(law, closed_loop):
     """On the nominal robot (Euler 1 ms) errors stay inside -psi < e < psi and are below 1e-5 rad by 4 s."""
     record = closed_loop(law, 6.0, NOMINAL_PLANT)
     error = record.q - record.q_ref
-    psi = metrics.performance_bound(record.t, PSI0, (0.001,) * 3, 1.5)
-    count, worst = metrics.envelope_violations(error, psi)
-    assert count == 0 and worst > 0.0
-    assert metrics.convergence_time(record.t, error, [1e-5] * 3) < 4.0
-    assert np.all(metrics.max_abs_after(record.t, error / psi, 4.0) < 0.01)
+    psi = (np.array([0.34, 0.15, 0.30]) - 0.001) * np.exp(-1.5 * record.t[:, None]) + 0.001  # eq. 12
+    assert np.all(np.abs(error) < psi)
+    late = record.t >= 4.0
+    assert np.all(np.abs(error[late]) < 1e-5)
+    assert np.all(np.abs(error[late] / psi[late]) < 0.01)
 
 
 def test_initial_error_outside_the_envelope_is_a_clear_error(law, reference):

@@ -64,16 +64,9 @@ def test_input_used_by_the_receiver_shows_the_jacobi_delay(
         assert u[1] == 0.0 and np.any(u[2:] != y[2:])
 
 
-def test_time_grid_is_an_integer_counter(tiny_dir, write_scenario, tmp_path):
+def test_time_grid_is_an_integer_counter(tiny_dir, tiny_scenario_text, write_scenario, tmp_path):
     """Communication points are t0 + k h from an integer k, both in the CSV and in the doStep calls."""
-    text = f"""
-        [experiment]
-        start = 0.3
-        stop = 100.3
-        step = 0.1
-        [instances.integrator]
-        fmu = "{tiny_dir / "TinyIntegrator.fmu"}"
-    """
+    text = tiny_scenario_text(tiny_dir, start=0.3, stop=100.3, step=0.1)
     _, frame = _run(write_scenario(text), tmp_path)
     k = np.arange(1001)
     grid = 0.3 + k * 0.1
@@ -87,18 +80,11 @@ def test_time_grid_is_an_integer_counter(tiny_dir, write_scenario, tmp_path):
     ("mode", "label", "logged"), [(1, "DISCARD", "discard requested"), (2, "FATAL", "failure requested")]
 )
 def test_failing_fmu_keeps_rows_and_exits_non_zero(
-    tiny_dir, write_scenario, tmp_path, capsys, mode, label, logged
+    tiny_dir, tiny_scenario_text, write_scenario, tmp_path, capsys, mode, label, logged
 ):
     """Discard or fatal (a pythonfmu exception) mid-run ends the run, keeping the rows up to t_k; exit 1."""
-    text = f"""
-        name = "failing"
-        [experiment]
-        stop = 1.0
-        step = 0.01
-        [instances.integrator]
-        fmu = "{tiny_dir / "TinyIntegrator.fmu"}"
-        start = {{ fail_at = 0.05, fail_mode = {mode}, u = 1.0 }}
-    """
+    start = {"fail_at": 0.05, "fail_mode": mode, "u": 1.0}
+    text = tiny_scenario_text(tiny_dir, name="failing", stop=1.0, integrator=start)
     out = tmp_path / "out"
     code = main(["run", str(write_scenario(text)), "--out", str(out)])
     err = capsys.readouterr().err
@@ -119,7 +105,7 @@ def test_failing_fmu_keeps_rows_and_exits_non_zero(
     ("mode", "integrator_calls"), [(1, ["terminate", "free"]), (2, [])], ids=["discard", "fatal"]
 )
 def test_fmus_are_ended_as_fmi_allows_after_a_failure(
-    tiny_dir, write_scenario, tmp_path, monkeypatch, mode, integrator_calls
+    tiny_dir, tiny_scenario_text, write_scenario, tmp_path, monkeypatch, mode, integrator_calls
 ):
     """After a failure a healthy or discarding FMU is terminated and freed, a fatal one is left alone."""
     from fmpy.fmi2 import FMU2Slave
@@ -133,19 +119,8 @@ def test_fmus_are_ended_as_fmi_allows_after_a_failure(
             return _original(self)
 
         monkeypatch.setattr(FMU2Slave, method, spy)
-    text = f"""
-        [experiment]
-        stop = 1.0
-        step = 0.01
-        [instances.gain]
-        fmu = "{tiny_dir / "TinyGain.fmu"}"
-        [instances.integrator]
-        fmu = "{tiny_dir / "TinyIntegrator.fmu"}"
-        start = {{ fail_at = 0.2, fail_mode = {mode} }}
-        [[connections]]
-        from = "integrator.x"
-        to = "gain.x"
-    """
+    start = {"fail_at": 0.2, "fail_mode": mode}
+    text = tiny_scenario_text(tiny_dir, stop=1.0, gain={}, integrator=start)
     result, frame = _run(write_scenario(text), tmp_path)
     assert result.status == "failed" and len(frame) == 21
     assert calls.get("gain") == ["terminate", "free"]
@@ -153,17 +128,10 @@ def test_fmus_are_ended_as_fmi_allows_after_a_failure(
 
 
 def test_rejected_start_value_is_a_one_line_error_naming_instance_and_variable(
-    tiny_dir, write_scenario, tmp_path
+    tiny_dir, tiny_scenario_text, write_scenario, tmp_path
 ):
     """A start value the FMU rejects in initialisation fails the run with the FMU's message and no rows."""
-    text = f"""
-        [experiment]
-        stop = 0.1
-        step = 0.01
-        [instances.integrator]
-        fmu = "{tiny_dir / "TinyIntegrator.fmu"}"
-        start = {{ x0 = -1.0 }}
-    """
+    text = tiny_scenario_text(tiny_dir, integrator={"x0": -1.0})
     result, frame = _run(write_scenario(text), tmp_path)
     assert result.status == "failed" and len(frame) == 0
     assert "\n" not in result.message
@@ -175,9 +143,11 @@ def test_rejected_start_value_is_a_one_line_error_naming_instance_and_variable(
         assert part in result.message
 
 
-def test_plant_rejecting_its_integrator_through_the_cli(paper_like_text, write_scenario, tmp_path, capsys):
+def test_plant_rejecting_its_integrator_through_the_cli(
+    fmu_dir, paper_scenario_text, write_scenario, tmp_path, capsys
+):
     """The Manipulator rejecting integrator = 'bogus' gives exit 1 and a line naming plant and value."""
-    text = paper_like_text().replace('integrator = "euler"', 'integrator = "bogus"')
+    text = paper_scenario_text(fmu_dir, "PPC_STSMC", stop=0.5, plant_start={"integrator": "bogus"})
     code = main(["run", str(write_scenario(text)), "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 1
@@ -219,16 +189,9 @@ def test_crash_leaves_only_the_part_file(tiny_loop_text, write_scenario, tmp_pat
     assert len((tmp_path / "out" / "tiny.csv.part").read_text().splitlines()) == 4
 
 
-def test_sigint_flushes_rows_and_exits_130(tiny_dir, write_scenario, tmp_path):
+def test_sigint_flushes_rows_and_exits_130(tiny_dir, tiny_scenario_text, write_scenario, tmp_path):
     """Ctrl-C during a run keeps the rows so far in NAME.failed.csv, writes the summary and exits 130."""
-    text = f"""
-        name = "long"
-        [experiment]
-        stop = 1000.0
-        step = 0.001
-        [instances.integrator]
-        fmu = "{tiny_dir / "TinyIntegrator.fmu"}"
-    """
+    text = tiny_scenario_text(tiny_dir, name="long", stop=1000.0, step=0.001)
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "ppc_cosim.cli", "run", str(write_scenario(text)), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

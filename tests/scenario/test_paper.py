@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -14,8 +15,9 @@ from ppc_cosim.cli import main
 from ppc_cosim.cli.paper import scenarios_dir
 from ppc_cosim.cosim.results import read_summary
 from ppc_cosim.cosim.scenario import load_scenario
-from ppc_cosim.models.paper import PSI0, TABLE4
+from ppc_cosim.models.paper import TABLE4
 
+README = Path(__file__).resolve().parents[2] / "README.md"
 CONTROLLERS = ["PPC_STSMC", "SMC", "TSMC", "FTSMC"]
 FIGURES = [
     "ee_errors.png",
@@ -90,7 +92,7 @@ def test_summary_envelope_torque_and_chattering_equal_independent_computations(p
             frame = pd.read_csv(folder / f"{row['run']}.csv")
             t = frame["time"].to_numpy()
             e = _matrix(frame, "plant.q") - _matrix(frame, "reference.q_ref")
-            psi = (np.array(PSI0) - 0.001) * np.exp(-1.5 * t[:, None]) + 0.001
+            psi = (np.array([0.34, 0.15, 0.30]) - 0.001) * np.exp(-1.5 * t[:, None]) + 0.001
             outside = np.any((e >= psi) | (e <= -psi), axis=1)
             assert row["envelope_violations"] == outside.sum()
             tau = _matrix(frame, "controller.tau")
@@ -111,6 +113,30 @@ def test_paper_prints_table4_beside_the_measured_numbers(paper_run):
             for axis, key in enumerate(("rms_x", "rms_y", "rms_z")):
                 line = f"{TABLE4[row['run']][axis]:11.4e} {row[key]:11.4e}"
                 assert line in stdout, line
+
+
+def readme_table4() -> dict[tuple[str, str], tuple[float, ...]]:
+    """{(controller, axis): (paper, Euler 1 ms, RK4)}: the rows of README.md's Table 4."""
+    rows, controller = {}, ""
+    for line in README.read_text(encoding="utf-8").splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 5 and cells[1] in ("x", "y", "z"):
+            controller = cells[0].split(" ")[0] or controller
+            rows[(controller, cells[1])] = tuple(float(cell) for cell in cells[2:])
+    return rows
+
+
+def test_readme_table4_is_what_the_paper_command_measures(paper_run):
+    """README.md's Table 4 holds the paper's numbers and this run's 24 RMS values to 3 significant digits."""
+    table = readme_table4()
+    assert sorted(table) == sorted((c, axis) for c in CONTROLLERS for axis in "xyz")
+    for (controller, axis), (paper, *_) in table.items():
+        assert paper == TABLE4[controller]["xyz".index(axis)], (controller, axis)
+    for column, folder in enumerate(_dirs(paper_run), start=1):
+        for row in read_summary(folder / "summary.csv"):
+            for axis in "xyz":
+                measured, printed = row[f"rms_{axis}"], table[(row["run"], axis)][column]
+                assert f"{measured:.2e}" == f"{printed:.2e}", (folder.name, row["run"], axis)
 
 
 def test_compare_prints_both_result_folders_side_by_side(paper_run, capsys):

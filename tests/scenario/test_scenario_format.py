@@ -12,26 +12,14 @@ from ppc_cosim.cli import main
 from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 from ppc_cosim.errors import ScenarioError
 
-BASE = """
-    [experiment]
-    stop = 0.1
-    step = 0.01
-    [instances.gain]
-    fmu = "{tiny}/TinyGain.fmu"
-    [instances.integrator]
-    fmu = "{tiny}/TinyIntegrator.fmu"
-    start = {{ x0 = 1.0 }}
-    [[connections]]
-    from = "integrator.x"
-    to = "gain.x"
-    [[connections]]
-    from = "gain.y"
-    to = "integrator.u"
-"""
+
+@pytest.fixture
+def base(tiny_dir, tiny_scenario_text) -> str:
+    """The valid base of the error cases: TinyGain and TinyIntegrator (x0 = 1) in a loop, 0.1 s, no name."""
+    return tiny_scenario_text(tiny_dir, name=None, gain={}, integrator={"x0": 1.0})
 
 
-def _variant(tiny, old: str, new: str) -> str:
-    base = BASE.format(tiny=tiny)
+def _variant(base: str, old: str, new: str) -> str:
     assert old in base, old
     return base.replace(old, new, 1)
 
@@ -233,9 +221,11 @@ def _instance_lists(text: str, tiny) -> str:
 
 
 @pytest.mark.parametrize(("case", "old", "new", "expected"), CASES, ids=[c[0] for c in CASES])
-def test_scenario_error_names_file_key_and_expectation(tiny_dir, write_scenario, case, old, new, expected):
+def test_scenario_error_names_file_key_and_expectation(
+    base, tiny_dir, write_scenario, case, old, new, expected
+):
     """A malformed scenario raises one ScenarioError naming the file, the key and the expectation."""
-    text = _variant(tiny_dir, old.format(tiny=tiny_dir), new.format(tiny=tiny_dir))
+    text = _variant(base, old.format(tiny=tiny_dir), new.format(tiny=tiny_dir))
     if case == "two instances with lists of FMUs":
         text = _instance_lists(text, tiny_dir)
     path = write_scenario(text)
@@ -248,9 +238,9 @@ def test_scenario_error_names_file_key_and_expectation(tiny_dir, write_scenario,
         assert part in message, f"{part!r} not in {message!r}"
 
 
-def test_valid_base_scenario_plans(tiny_dir, write_scenario):
+def test_valid_base_scenario_plans(base, write_scenario):
     """The unmodified base scenario of the error cases is valid (so each case fails for its own reason)."""
-    plans = plan_runs(load_scenario(write_scenario(BASE.format(tiny=tiny_dir))))
+    plans = plan_runs(load_scenario(write_scenario(base)))
     assert [p.name for p in plans] == ["scenario"]
     assert plans[0].column_names == ["time", "gain.y", "integrator.x", "integrator.t_seen"]
 
@@ -261,9 +251,9 @@ def test_missing_scenario_file(tmp_path):
         load_scenario(tmp_path / "nope.toml")
 
 
-def test_cli_error_is_one_line_and_nothing_runs(tiny_dir, write_scenario, tmp_path, capsys):
+def test_cli_error_is_one_line_and_nothing_runs(base, tiny_dir, write_scenario, tmp_path, capsys):
     """A scenario whose second run names a missing FMU fails in the CLI before the first run starts."""
-    text = BASE.format(tiny=tiny_dir).replace(
+    text = base.replace(
         f'fmu = "{tiny_dir}/TinyGain.fmu"', f'fmu = ["{tiny_dir}/TinyGain.fmu", "{tiny_dir}/Missing.fmu"]'
     )
     out = tmp_path / "out"
@@ -277,25 +267,25 @@ def test_cli_error_is_one_line_and_nothing_runs(tiny_dir, write_scenario, tmp_pa
     assert not out.exists()
 
 
-def test_cli_override_of_an_unknown_master_is_rejected(tiny_dir, write_scenario):
+def test_cli_override_of_an_unknown_master_is_rejected(base, write_scenario):
     """--master accepts only the two algorithms (argparse rejects anything else with exit 2)."""
     with contextlib.redirect_stderr(io.StringIO()), pytest.raises(SystemExit) as info:
-        main(["run", str(write_scenario(BASE.format(tiny=tiny_dir))), "--master", "newton"])
+        main(["run", str(write_scenario(base)), "--master", "newton"])
     assert info.value.code == 2
 
 
-def test_vector_names_expand_and_broadcast(fmu_dir, write_scenario, paper_like_text):
+def test_vector_names_expand_and_broadcast(fmu_dir, write_scenario, paper_scenario_text):
     """A base name means name[1..n]; a scalar start value is broadcast, a list must have n values."""
-    text = paper_like_text().replace(
-        'start = { integrator = "euler", substeps = 1 }',
-        'start = { integrator = "euler", substeps = 1, coulomb = 0.0, viscous = [1.0, 2.0, 3.0] }',
-    )
-    (plan,) = plan_runs(load_scenario(write_scenario(text)))
+
+    def text(viscous: list[float]) -> str:
+        start = {"integrator": "euler", "substeps": 1, "coulomb": 0.0, "viscous": viscous}
+        return paper_scenario_text(fmu_dir, "PPC_STSMC", plant_start=start)
+
+    (plan,) = plan_runs(load_scenario(write_scenario(text([1.0, 2.0, 3.0]))))
     plant = plan.instances[0]
     starts = {var.name: value for var, value in plant.start_values}
     assert starts["coulomb[1]"] == starts["coulomb[3]"] == 0.0
     assert [starts[f"viscous[{i}]"] for i in (1, 2, 3)] == [1.0, 2.0, 3.0]
     assert [v.name for v in plan.instances[2].inputs][:3] == ["q[1]", "q[2]", "q[3]"]
-    bad = text.replace("viscous = [1.0, 2.0, 3.0]", "viscous = [1.0, 2.0]")
     with pytest.raises(ScenarioError, match=r"instances\.plant\.start\.viscous: 2 value\(s\) for 3 element"):
-        plan_runs(load_scenario(write_scenario(bad, "bad.toml")))
+        plan_runs(load_scenario(write_scenario(text([1.0, 2.0]), "bad.toml")))

@@ -16,7 +16,7 @@ from ppc_cosim.cosim.metrics import performance_bound
 from ppc_cosim.cosim.results import SUMMARY_COLUMNS
 from ppc_cosim.cosim.runner import run_one, run_scenario
 from ppc_cosim.cosim.scenario import load_scenario, plan_sweep
-from ppc_cosim.cosim.sweep import SWEEP_METRIC_COLUMNS, read_sweep_csv, run_sweep, sweep_columns
+from ppc_cosim.cosim.sweep import read_sweep_csv, run_sweep
 
 GRID = """
     [sweep]
@@ -24,6 +24,21 @@ GRID = """
     "plant.mismatch" = { values = [0.0, 0.6] }
     "plant.disturbance_amplitude" = { apply = "scale", values = [0.0, 2.0] }
 """
+
+
+SUMMARY_HEADER = (
+    "run,rms_x,rms_y,rms_z,max_abs_e_after_transient,transient_s,envelope_violations,envelope_worst_margin,"
+    "convergence_time_s,max_abs_tau,control_energy,chattering,status,message,algorithm,rows,wall_time_s"
+)
+"""summary.csv's first line (docs/scenarios.md)."""
+METRICS = SUMMARY_HEADER.split(",")[1:12]
+SWEEP_HEADER = (
+    "point,run,plant.mismatch,plant.disturbance_amplitude.scale,status,rms_ee,rms_x,rms_y,rms_z,"
+    "max_abs_e_after_transient,envelope_violations,envelope_worst_margin,first_violation_s,"
+    "convergence_time_s,max_abs_tau,control_energy,chattering,transient_s,end_s,message,algorithm,rows,"
+    "wall_time_s"
+)
+"""sweep.csv's first line for the grid below (docs/robustness.md): point, run, the swept values, metrics."""
 
 
 def _same(a: object, b: object) -> bool:
@@ -67,7 +82,8 @@ def test_a_scaled_point_equals_the_scenario_with_the_literal_start_values(
 ):
     """Point (mismatch 0.6, disturbance scale 2) equals a plain run with mismatch 0.6, A = [8, 10, 12] N m."""
     _, result, _, _ = grid_sweep
-    start = 'integrator = "euler", substeps = 1, mismatch = 0.6, disturbance_amplitude = [8.0, 10.0, 12.0]'
+    amplitude = [8.0, 10.0, 12.0]
+    start = {"integrator": "euler", "substeps": 1, "mismatch": 0.6, "disturbance_amplitude": amplitude}
     literal = load_scenario(write_scenario(paper_loop_text(stop=0.5, plant_start=start)))
     plain = {r.name: r.summary for r in run_scenario(literal, tmp_path, show_progress=False)}
     rows = [
@@ -75,7 +91,7 @@ def test_a_scaled_point_equals_the_scenario_with_the_literal_start_values(
     ]
     assert sorted(r["run"] for r in rows) == ["PPC_STSMC", "SMC"]
     for row in rows:
-        for column in SUMMARY_COLUMNS[1:12]:
+        for column in METRICS:
             assert _same(row[column], plain[row["run"]][column]), (row["run"], column)
 
 
@@ -83,12 +99,11 @@ def test_sweep_csv_holds_every_row_and_round_trips(grid_sweep):
     """sweep.csv has the documented header and gives back every value of the rows exactly."""
     _, result, folder, _ = grid_sweep
     frame = pd.read_csv(result.csv)
-    assert list(frame.columns) == sweep_columns(["plant.mismatch", "plant.disturbance_amplitude.scale"])
-    assert set(SUMMARY_COLUMNS) - {"run"} <= set(SWEEP_METRIC_COLUMNS)
+    assert result.csv.read_text(encoding="utf-8").splitlines()[0] == SWEEP_HEADER
     read = read_sweep_csv(result.csv)
     assert len(read) == len(result.rows)
     for a, b in zip(read, result.rows, strict=True):
-        for column in sweep_columns(["plant.mismatch", "plant.disturbance_amplitude.scale"]):
+        for column in frame.columns:
             expected = b[column]
             if column in ("point", "rows"):
                 expected = float(expected)

@@ -324,14 +324,8 @@ def test_a_sweep_resolves_to_start_values_of_every_run(paper_loop_text, write_sc
     assert [plant[f"disturbance_amplitude[{i}]"] for i in (1, 2, 3)] == [2.0, 2.5, 3.0]
     assert [plant[f"dq0[{i}]"] for i in (1, 2, 3)] == [0.1, 0.2, 0.3]
     controller = {v.name: x for v, x in runs[2].plan.instances[2].start_values}
-    default = next(v for v in _variables(runs[2].plan.instances[2].fmu) if v.name == "switching_gain[1]")
-    assert controller["switching_gain[1]"] == 3.0 * float(default.start)
-
-
-def _variables(path):
-    from ppc_cosim.cosim.fmu_loader import read_fmu_description
-
-    return read_fmu_description(path).variables
+    # 3 x the baselines' default K = (4.0, 2.5, 8.5) rad/s^2 (docs/controllers.md)
+    assert [controller[f"switching_gain[{i}]"] for i in (1, 2, 3)] == [12.0, 7.5, 25.5]
 
 
 def test_scale_multiplies_the_scenarios_own_start_value(test_fmus, write_scenario):

@@ -8,10 +8,9 @@ t >= fail_at, fail_mode 1 returns discard, 2 raises (fmi2Error). label
 exist for type checks.
 """
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
-
-_PARAMETER = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+from pythonfmu import Boolean, Fmi2Slave, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+from slave_variables import input_variable, output_variable, parameter_variable
 
 
 class TinyIntegrator(Fmi2Slave):
@@ -29,25 +28,14 @@ class TinyIntegrator(Fmi2Slave):
         self.flag = False
         self.count = 3
         self.mode_in = 0
-        self.register_variable(
-            Real("u", causality=Fmi2Causality.input, variability=Fmi2Variability.continuous, initial=Fmi2Initial.exact)
-        )
-        self.register_variable(
-            Integer(
-                "mode_in",
-                causality=Fmi2Causality.input,
-                variability=Fmi2Variability.discrete,
-                initial=Fmi2Initial.exact,
-            )
-        )
-        self.register_variable(Real("x", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous))
-        self.register_variable(Real("t_seen", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous))
-        self.register_variable(Real("x0", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Real("fail_at", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Integer("fail_mode", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(String("label", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Boolean("flag", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Integer("count", initial=Fmi2Initial.exact, **_PARAMETER))
+        self.register_variable(input_variable(Real, "u"))
+        self.register_variable(input_variable(Integer, "mode_in"))
+        self.register_variable(output_variable(Real, "x"))
+        self.register_variable(output_variable(Real, "t_seen"))
+        for kind, name in ((Real, "x0"), (Real, "fail_at"), (Integer, "fail_mode")):
+            self.register_variable(parameter_variable(kind, name))
+        for kind, name in ((String, "label"), (Boolean, "flag"), (Integer, "count")):
+            self.register_variable(parameter_variable(kind, name))
 
     def exit_initialization_mode(self) -> None:
         if self.x0 < 0.0:
@@ -58,7 +46,8 @@ class TinyIntegrator(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         if 0.0 <= self.fail_at <= current_time + 1e-12:
             if self.fail_mode == 1:
-                self.log(f"{self.instance_name}: discard requested at t = {current_time:g}", Fmi2Status.warning)
+                message = f"{self.instance_name}: discard requested at t = {current_time:g}"
+                self.log(message, Fmi2Status.warning)
                 return False
             if self.fail_mode == 2:
                 self.log(f"{self.instance_name}: failure requested at t = {current_time:g}", Fmi2Status.error)

@@ -8,10 +8,8 @@ kills it every time. crash_mode 0 never crashes.
 
 import os
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.enums import Fmi2Initial
-
-_PARAMETER = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
+from pythonfmu import Fmi2Slave, Integer, Real, String
+from slave_variables import output_variable, parameter_variable
 
 
 class CrashOnce(Fmi2Slave):
@@ -24,11 +22,9 @@ class CrashOnce(Fmi2Slave):
         self.crash_at = 0.05
         self.crash_mode = 0
         self.marker = ""
-        self.register_variable(Real("x", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous))
-        self.register_variable(Real("x0", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Real("crash_at", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(Integer("crash_mode", initial=Fmi2Initial.exact, **_PARAMETER))
-        self.register_variable(String("marker", initial=Fmi2Initial.exact, **_PARAMETER))
+        self.register_variable(output_variable(Real, "x"))
+        for kind, name in ((Real, "x0"), (Real, "crash_at"), (Integer, "crash_mode"), (String, "marker")):
+            self.register_variable(parameter_variable(kind, name))
 
     def exit_initialization_mode(self) -> None:
         self.x = self.x0
