@@ -114,10 +114,14 @@ def test_paper_prints_table4_beside_the_measured_numbers(paper_run):
 
 
 def test_compare_prints_both_result_folders_side_by_side(paper_run, capsys):
-    """ppc-cosim compare DIR DIR prints each run's metrics from both summaries in one table."""
+    """ppc-cosim compare DIR DIR prints each run's metrics from both summaries in one table, then compares
+    the runs signal by signal: RK4 against Euler is outside the default tolerance, so the exit code is 1."""
     euler, rk4 = _dirs(paper_run)
-    assert main(["compare", str(euler), str(rk4), "--metrics", "rms_x,status"]) == 0
+    assert main(["compare", str(euler), str(rk4), "--metrics", "rms_x,status"]) == 1
     text = capsys.readouterr().out
+    for name in CONTROLLERS:
+        assert f"{rk4 / name}.csv against the reference {euler / name}.csv" in text
+    assert "overall: 0 of 4 comparisons within tolerance" in text
     rows_e, rows_r = read_summary(euler / "summary.csv"), read_summary(rk4 / "summary.csv")
     for a, b in zip(rows_e, rows_r, strict=True):
         assert f"{a['run']:<11} {'rms_x':<26}" in text
