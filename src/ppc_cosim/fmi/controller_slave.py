@@ -39,6 +39,8 @@ class ControllerSlave(ModelSlave):
     """Thin FMI adapter of one :class:`~ppc_cosim.models.laws.common.ControlLaw` (set ``law_class``)."""
 
     law_class: ClassVar[type[ControlLaw]]
+    law: ControlLaw
+    """The law, made by :meth:`build` when initialisation ends (the slave steps only after that)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -49,7 +51,6 @@ class ControllerSlave(ModelSlave):
     def declare_variables(self, robot: RobotModel) -> None:
         n = robot.n
         law_class = self.law_class
-        self.law: ControlLaw | None = None
         for name in INPUT_NAMES:
             setattr(self, name, np.zeros(n))
         self.output_names = ("tau", "e", "S", *(spec.name for spec in law_class.extra_outputs))

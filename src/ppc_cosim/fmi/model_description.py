@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from xml.etree.ElementTree import Element, SubElement
 
+from ..errors import FMUFileError
+
 __all__ = ["complete_model_description", "check_model_description", "BASE_UNITS"]
 
 BASE_UNITS: dict[str, dict[str, int] | None] = {
@@ -41,13 +43,21 @@ _NO_INITIAL = ("input", "independent")
 """Causalities whose variables may not have an ``initial`` attribute (FMI 2.0 section 2.2.7)."""
 
 
+def _required_child(root: Element, tag: str) -> Element:
+    """The ``tag`` child of pythonfmu's model description (FMUFileError if it has none)."""
+    child = root.find(tag)
+    if child is None:
+        raise FMUFileError(f"the model description has no {tag} element; expected pythonfmu's {tag}")
+    return child
+
+
 def complete_model_description(root: Element, units: dict[str, str]) -> Element:
     """Add UnitDefinitions, ``unit`` attributes, output dependencies and InitialUnknowns."""
-    variables = root.find("ModelVariables")
+    variables = _required_child(root, "ModelVariables")
     used: list[str] = []
     indices: dict[str, int] = {}
     for index, scalar in enumerate(variables, start=1):
-        name = scalar.get("name")
+        name = scalar.attrib["name"]  # FMI 2.0 requires it on every ScalarVariable
         indices[name] = index
         if scalar.get("causality") in _NO_INITIAL:
             # pythonfmu writes initial="exact" on inputs; FMI 2.0 (2.2.7, case D) allows no
@@ -65,12 +75,13 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
         definitions = Element("UnitDefinitions")
         for unit in used:
             unit_node = SubElement(definitions, "Unit", {"name": unit})
-            if BASE_UNITS[unit] is not None:
-                SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in BASE_UNITS[unit].items()})
+            base = BASE_UNITS[unit]
+            if base is not None:
+                SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in base.items()})
         position = 1 if root[0].tag in ("CoSimulation", "ModelExchange") else 0
         root.insert(position, definitions)
 
-    structure = root.find("ModelStructure")
+    structure = _required_child(root, "ModelStructure")
     for child in list(structure):
         structure.remove(child)
     outputs = [s for s in variables if s.get("causality") == "output"]
@@ -82,11 +93,11 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
     if outputs:
         node = SubElement(structure, "Outputs")
         for scalar in outputs:
-            SubElement(node, "Unknown", {"index": str(indices[scalar.get("name")]), "dependencies": ""})
+            SubElement(node, "Unknown", {"index": str(indices[scalar.attrib["name"]]), "dependencies": ""})
     if calculated:
         node = SubElement(structure, "InitialUnknowns")
         for scalar in calculated:
-            SubElement(node, "Unknown", {"index": str(indices[scalar.get("name")])})
+            SubElement(node, "Unknown", {"index": str(indices[scalar.attrib["name"]])})
     return root
 
 

@@ -11,10 +11,14 @@ same message, and the instance can still be terminated and freed.
 
 from __future__ import annotations
 
+from collections.abc import Collection, Sequence
 from pathlib import Path
+from typing import Any
+from xml.etree.ElementTree import Element
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
+from pythonfmu.variables import ScalarVariable
 
 from ..errors import PpcCosimError
 from .model_description import complete_model_description
@@ -23,6 +27,9 @@ __all__ = ["VectorSlave", "ROBOT_RESOURCE"]
 
 ROBOT_RESOURCE = "robot.urdf"
 """File name of the robot description inside every FMU's resources folder."""
+
+_Plan = tuple[tuple[str, int, int], ...]
+"""A transfer plan: runs (vector attribute, first index, last index + 1) of consecutive elements."""
 
 _PARAMETER = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _INPUT = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
@@ -41,7 +48,7 @@ class VectorSlave(Fmi2Slave):
     author = "ppc-cosim developers"
     license = "MIT"
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.units: dict[str, str] = {}
         self.ready = False
@@ -50,11 +57,11 @@ class VectorSlave(Fmi2Slave):
         self.phase = "instantiated"
         self._slots: dict[int, tuple[str, int]] = {}  # value reference -> (vector attribute, index)
         self._settable: set[int] = set()
-        self._get_plans: dict[tuple[int, ...], tuple[tuple[str, int, int], ...] | None] = {}
-        self._set_plans: dict[tuple[int, ...], tuple[tuple[str, int, int], ...] | None] = {}
+        self._get_plans: dict[tuple[int, ...], _Plan | None] = {}
+        self._set_plans: dict[tuple[int, ...], _Plan | None] = {}
 
     # --- variable registration -------------------------------------------------
-    def _register(self, var, unit: str | None) -> None:
+    def _register(self, var: ScalarVariable, unit: str | None) -> None:
         self.register_variable(var)
         if unit:
             self.units[var.name] = unit
@@ -108,7 +115,9 @@ class VectorSlave(Fmi2Slave):
         array[index] = value
 
     # --- fast transfer of vector variables (pythonfmu calls these once per fmi2Get/SetReal)
-    def _plan(self, vrs, cache: dict, allowed) -> tuple[tuple[str, int, int], ...] | None:
+    def _plan(
+        self, vrs: Sequence[int], cache: dict[tuple[int, ...], _Plan | None], allowed: Collection[int]
+    ) -> _Plan | None:
         """``vrs`` as runs (attribute, first index, last index + 1) of consecutive elements, cached.
 
         None if a value reference is not an element of a vector variable in ``allowed``
@@ -120,19 +129,19 @@ class VectorSlave(Fmi2Slave):
             plan = cache[key] = self._runs(key, allowed)
         return plan
 
-    def _runs(self, vrs: tuple[int, ...], allowed) -> tuple[tuple[str, int, int], ...] | None:
-        runs: list[list] = []
+    def _runs(self, vrs: tuple[int, ...], allowed: Collection[int]) -> _Plan | None:
+        runs: list[tuple[str, int, int]] = []
         for vr in vrs:
             if vr not in allowed:
                 return None
             name, index = self._slots[vr]
             if runs and runs[-1][0] == name and runs[-1][2] == index:
-                runs[-1][2] = index + 1
+                runs[-1] = (name, runs[-1][1], index + 1)
             else:
-                runs.append([name, index, index + 1])
-        return tuple((name, start, stop) for name, start, stop in runs)
+                runs.append((name, index, index + 1))
+        return tuple(runs)
 
-    def get_real(self, vrs):
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
         """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
         plan = self._plan(vrs, self._get_plans, self._slots)
         if plan is None:
@@ -142,7 +151,7 @@ class VectorSlave(Fmi2Slave):
             values += getattr(self, name)[start:stop].tolist()
         return values
 
-    def set_real(self, vrs, values):
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
         plan = self._plan(vrs, self._set_plans, self._settable)
         if plan is None:
@@ -154,7 +163,7 @@ class VectorSlave(Fmi2Slave):
             offset = end
         return None
 
-    def to_xml(self, model_options=None):
+    def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         """pythonfmu's model description plus units and a complete ModelStructure."""
         root = super().to_xml(model_options or {})
         return complete_model_description(root, self.units)

@@ -231,7 +231,9 @@ class ManipulatorPlant:
             )
         self.q, self.dq, self.t = q, dq, t + h
 
-    def _rk4_piecewise(self, t, dt, q, dq, tau):
+    def _rk4_piecewise(
+        self, t: float, dt: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 substep that resolves a joint-velocity reversal of the Coulomb term.
 
         The friction branch sgn(dq) is held over the substep, so each RK4 step
@@ -260,7 +262,10 @@ class ManipulatorPlant:
                 return q, dq
         return self._rk4(t, remaining, q, dq, tau, np.sign(dq))
 
-    def _rk4(self, t, dt, q, dq, tau, sign):
+    def _rk4(
+        self, t: float, dt: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, sign: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step of dt from (q, dq) at t with tau held and the friction branch ``sign`` fixed."""
         # acceleration() term by term (the same rounding), with the substep's constants computed once:
         # ddq = FD(q, dq, (tau - tau_d(t)) - (coulomb sgn + viscous dq))
         forward_dynamics = self.true_model.forward_dynamics

@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ...errors import PpcCosimError
 from ..scenario import RunPlan, Scenario, plan_runs
+
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription
 
 __all__ = ["ExportError", "literal", "read_descriptions", "select_run"]
 
@@ -23,7 +28,7 @@ def select_run(scenario: Scenario, controller: str | None = None) -> RunPlan:
     return plans[names.index(controller)]
 
 
-def read_descriptions(plan: RunPlan) -> list:
+def read_descriptions(plan: RunPlan) -> list[ModelDescription]:
     """FMPy's ``ModelDescription`` of each instance's FMU, in plan order."""
     from fmpy import read_model_description
 

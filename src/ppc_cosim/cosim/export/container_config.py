@@ -12,11 +12,16 @@ import json
 import math
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .. import wiring
 from ..scenario import RunPlan
 from .common import ExportError
 from .container_model import SystemVariable
+
+if TYPE_CHECKING:
+    from fmpy.container_fmu.config import Configuration
+    from fmpy.model_description import ModelDescription
 
 __all__ = ["CONTAINER_TYPES", "container_json"]
 
@@ -24,7 +29,9 @@ CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int32"
 """FMI 2.0 type name -> the container binary's type name (Boolean and String are spelled alike)."""
 
 
-def container_json(plan: RunPlan, md, variables: list[SystemVariable], descriptions: list) -> dict:
+def container_json(
+    plan: RunPlan, md: ModelDescription, variables: list[SystemVariable], descriptions: list[ModelDescription]
+) -> dict[str, Any]:
     """container.json written by FMPy's ``write_configuration``, then adjusted for the container binary.
 
     Raises ExportError if FMPy's file does not have one entry per system
@@ -45,7 +52,9 @@ def container_json(plan: RunPlan, md, variables: list[SystemVariable], descripti
     return data
 
 
-def _configuration(plan: RunPlan, md, variables: list[SystemVariable], descriptions: list):
+def _configuration(
+    plan: RunPlan, md: ModelDescription, variables: list[SystemVariable], descriptions: list[ModelDescription]
+) -> Configuration:
     """FMPy's ``Configuration``: one component per instance, its connections and the variable mappings."""
     from fmpy.container_fmu.config import Component, Configuration, Connection
 
@@ -76,7 +85,7 @@ def _configuration(plan: RunPlan, md, variables: list[SystemVariable], descripti
     )
 
 
-def _adjust(data: dict, plan: RunPlan, variables: list[SystemVariable]) -> None:
+def _adjust(data: dict[str, Any], plan: RunPlan, variables: list[SystemVariable]) -> None:
     """Keep only the scenario's start values, translate the connection types, one folder per instance."""
     for entry, var in zip(data["variables"], variables, strict=True):
         # The other start values stay the inner FMU's own (pythonfmu writes Real start values with

@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ... import __version__
 from ..scenario import InstancePlan, RunPlan, Scenario
 from .common import literal
+
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelDescription, ModelVariable, Unit
 
 __all__ = ["SystemVariable", "container_model_description", "system_variables"]
 
@@ -27,14 +31,14 @@ class SystemVariable:
 
     name: str
     instance: int
-    inner: object  # fmpy.model_description.ModelVariable of the inner FMU
+    inner: ModelVariable  # of the inner FMU
     causality: str
     start: object = None
     given: bool = False
     """True if the scenario sets the start value (only those are set by the container at instantiation)."""
 
 
-def system_variables(plan: RunPlan, descriptions: list) -> list[SystemVariable]:
+def system_variables(plan: RunPlan, descriptions: list[ModelDescription]) -> list[SystemVariable]:
     """The system FMU's variables, in value-reference order from 1 (0 is ``time``).
 
     Outputs: the scenario's recorded columns (``instance.variable``, as in the
@@ -49,7 +53,7 @@ def system_variables(plan: RunPlan, descriptions: list) -> list[SystemVariable]:
     return result
 
 
-def _recorded_outputs(plan: RunPlan, descriptions: list) -> list[SystemVariable]:
+def _recorded_outputs(plan: RunPlan, descriptions: list[ModelDescription]) -> list[SystemVariable]:
     index = {spec.name: i for i, spec in enumerate(plan.instances)}
     result = []
     for name, _ in plan.columns:
@@ -60,7 +64,7 @@ def _recorded_outputs(plan: RunPlan, descriptions: list) -> list[SystemVariable]
     return result
 
 
-def _settable_variables(i: int, spec: InstancePlan, description) -> list[SystemVariable]:
+def _settable_variables(i: int, spec: InstancePlan, description: ModelDescription) -> list[SystemVariable]:
     """Instance ``i``'s parameters and unconnected inputs, with the scenario's start value or the FMU's."""
     connected = {v.name for v in spec.inputs}
     starts = {var.name: value for var, value in spec.start_values}
@@ -76,8 +80,8 @@ def _settable_variables(i: int, spec: InstancePlan, description) -> list[SystemV
 
 
 def container_model_description(
-    plan: RunPlan, scenario: Scenario, variables: list[SystemVariable], descriptions: list
-):
+    plan: RunPlan, scenario: Scenario, variables: list[SystemVariable], descriptions: list[ModelDescription]
+) -> ModelDescription:
     """The system FMU's ``fmpy.model_description.ModelDescription``: ``time``, then ``variables`` from 1."""
     from fmpy.model_description import Unknown
 
@@ -97,7 +101,7 @@ def container_model_description(
     return md
 
 
-def _header(plan: RunPlan, scenario: Scenario):
+def _header(plan: RunPlan, scenario: Scenario) -> ModelDescription:
     """A model description without variables: names, a fresh GUID, co-simulation, the default experiment."""
     from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription
 
@@ -120,11 +124,11 @@ def _header(plan: RunPlan, scenario: Scenario):
     return md
 
 
-def _inner_units(descriptions: list) -> dict:
+def _inner_units(descriptions: list[ModelDescription]) -> dict[str, Unit]:
     """Every unit definition of the inner FMUs by name (the first one wins), and ``s`` for ``time``."""
     from fmpy.model_description import BaseUnit, Unit
 
-    units = {}
+    units: dict[str, Unit] = {}
     for description in descriptions:
         for unit in description.unitDefinitions:
             units.setdefault(unit.name, unit)
@@ -133,7 +137,7 @@ def _inner_units(descriptions: list) -> dict:
     return units
 
 
-def _time_variable():
+def _time_variable() -> ModelVariable:
     from fmpy.model_description import ModelVariable
 
     time = ModelVariable(name="time", valueReference=0, type="Real", causality="independent")
@@ -143,7 +147,7 @@ def _time_variable():
     return time
 
 
-def _model_variable(vr: int, var: SystemVariable):
+def _model_variable(vr: int, var: SystemVariable) -> ModelVariable:
     """The system's model variable for ``var`` at value reference ``vr``: the inner one's type and unit."""
     from fmpy.model_description import ModelVariable
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.etree.ElementTree import Element, ElementTree, SubElement, indent, register_namespace
 
 from ... import __version__
@@ -19,6 +20,10 @@ from .. import wiring
 from ..archive import atomic_zip
 from ..scenario import InstancePlan, RunPlan, Scenario
 from .common import ExportError, literal, read_descriptions, select_run
+
+if TYPE_CHECKING:
+    from fmpy.model_description import BaseUnit, ModelDescription
+    from fmpy.ssp.ssd import ParameterSet
 
 __all__ = ["export_ssp", "fmpy_parameter_set", "start_values_path"]
 
@@ -89,9 +94,9 @@ def export_ssp(scenario: Scenario, out: str | Path, controller: str | None = Non
     return out, plan
 
 
-def _si_units(descriptions: list) -> dict[str, object]:
+def _si_units(descriptions: list[ModelDescription]) -> dict[str, BaseUnit]:
     """Unit name -> its ``BaseUnit``, for every unit of the FMUs that has an SI decomposition."""
-    units: dict[str, object] = {}
+    units: dict[str, BaseUnit] = {}
     for description in descriptions:
         for unit in description.unitDefinitions:
             if unit.baseUnit is not None:
@@ -100,7 +105,11 @@ def _si_units(descriptions: list) -> dict[str, object]:
 
 
 def _add_components(
-    system: Element, scenario: Scenario, plan: RunPlan, descriptions: list, units: dict
+    system: Element,
+    scenario: Scenario,
+    plan: RunPlan,
+    descriptions: list[ModelDescription],
+    units: dict[str, BaseUnit],
 ) -> tuple[dict[str, Path], dict[str, Element]]:
     """The Elements: one Component per instance; return (archive name -> FMU file, SSV name -> its XML)."""
     elements = SubElement(system, _q(SSD_NS, "Elements"))
@@ -127,7 +136,7 @@ def _add_components(
     return files, value_sets
 
 
-def _add_connectors(component: Element, description, units: dict) -> None:
+def _add_connectors(component: Element, description: ModelDescription, units: dict[str, BaseUnit]) -> None:
     """A Connector per input, output and parameter: kind = causality, the type, the unit if in ``units``."""
     connectors = SubElement(component, _q(SSD_NS, "Connectors"))
     for var in description.modelVariables:
@@ -153,7 +162,7 @@ def _add_connections(system: Element, plan: RunPlan) -> None:
         )
 
 
-def _add_units(root: Element, units: dict) -> None:
+def _add_units(root: Element, units: dict[str, BaseUnit]) -> None:
     """The Units: each unit's SI exponents, and its factor and offset when they are not 1 and 0."""
     unit_list = SubElement(root, _q(SSD_NS, "Units"))
     for name, base in units.items():
@@ -193,7 +202,7 @@ def _parameter_set(spec: InstancePlan) -> Element:
     return values
 
 
-def fmpy_parameter_set(ssp: str | Path):
+def fmpy_parameter_set(ssp: str | Path) -> ParameterSet:
     """The start values of an SSP's component bindings as one ``fmpy.ssp.ssd.ParameterSet``.
 
     For ``fmpy.ssp.simulation.simulate_ssp(..., parameter_set=...)``: FMPy

@@ -207,7 +207,15 @@ class ControlLaw(ABC):
         return self.robot.inverse_dynamics(q, dq, acceleration)
 
     @abstractmethod
-    def _compute(self, t, q, dq, q_ref, dq_ref, ddq_ref) -> tuple[ControlOutput, dict[str, Any]]:
+    def _compute(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_ref: np.ndarray,
+        dq_ref: np.ndarray,
+        ddq_ref: np.ndarray,
+    ) -> tuple[ControlOutput, dict[str, Any]]:
         """(output, pending rates) at the sample instant t (inputs already checked)."""
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
@@ -254,7 +262,15 @@ class FirstOrderSlidingModeLaw(ControlLaw):
     def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(S, dS/dt - dde): the sliding variable and the part of its derivative without dde."""
 
-    def _compute(self, t, q, dq, q_ref, dq_ref, ddq_ref):
+    def _compute(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_ref: np.ndarray,
+        dq_ref: np.ndarray,
+        ddq_ref: np.ndarray,
+    ) -> tuple[ControlOutput, dict[str, Any]]:
         e = q - q_ref
         de = dq - dq_ref
         S, surface_rate = self.surface(e, de)

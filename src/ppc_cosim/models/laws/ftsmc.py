@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..params import in_open_interval, positive
 from .common import (
     BASELINE_SWITCHING_GAIN,
@@ -56,7 +58,7 @@ class Ftsmc(FirstOrderSlidingModeLaw):
     parameters_class = FtsmcParameters
     sliding_description = "Sliding variable S2 = de + c21 e + c22 sig(e)^k22 of eq. 32"
 
-    def surface(self, e, de):
+    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """S2 and dS2/dt - dde = (c21 + c22 k22 |e|^(k22 - 1)) de (guarded)."""
         p = self.params
         S = de + p.c21 * e + p.c22 * sig(e, p.kappa22)

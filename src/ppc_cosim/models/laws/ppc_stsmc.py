@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -33,6 +34,7 @@ import numpy as np
 
 from ...errors import NonFiniteError, ParameterError, PrescribedPerformanceError
 from ..params import finite, positive
+from ..robot import RobotModel
 from .common import (
     ControlLaw,
     ControlOutput,
@@ -60,7 +62,7 @@ def _sig(x: float, exponent: float) -> float:
     return math.copysign(abs(x) ** exponent, x)
 
 
-def _pairs(a, b):
+def _pairs(a: np.ndarray, b: np.ndarray) -> Iterator[tuple[float, float]]:
     """The elements of two per-joint vectors as pairs of floats."""
     return zip(np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist(), strict=True)
 
@@ -165,8 +167,15 @@ class PpcStsmc(ControlLaw):
         OutputSpec("psi", "rad", "Performance bound psi(t) (eq. 12) at the sample instant"),
         OutputSpec("phi", "1", "Adaptive super-twisting gain phi (eq. 6) at the sample instant"),
     )
+    # the state (set by reset, advanced by _integrate)
+    started: bool
+    t0: float
+    s2_0: np.ndarray
+    surface_integral: np.ndarray
+    reaching_integral: np.ndarray
+    phi: np.ndarray
 
-    def __init__(self, robot, params: PpcStsmcParameters | None = None) -> None:
+    def __init__(self, robot: RobotModel, params: PpcStsmcParameters | None = None) -> None:
         super().__init__(robot, params)
         self.psi0 = self.joint_vector("psi0")
         self.psi_inf = self.joint_vector("psi_inf")
@@ -195,7 +204,7 @@ class PpcStsmc(ControlLaw):
             raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
         return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
-    def _joint_samples(self, elapsed: float, e, de) -> list[tuple[float, ...]]:
+    def _joint_samples(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> list[tuple[float, ...]]:
         """:meth:`_joint_performance` of every joint at ``elapsed`` s."""
         decay = math.exp(-self.params.mu * elapsed)
         return [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
@@ -251,7 +260,15 @@ class PpcStsmc(ControlLaw):
             )
         raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
 
-    def _compute(self, t, q, dq, q_ref, dq_ref, ddq_ref):
+    def _compute(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        q_ref: np.ndarray,
+        dq_ref: np.ndarray,
+        ddq_ref: np.ndarray,
+    ) -> tuple[ControlOutput, dict[str, Any]]:
         t0 = self.t0 if self.started else t
         e = q - q_ref
         de = dq - dq_ref

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..params import positive
 from .common import BASELINE_SWITCHING_GAIN, FirstOrderSlidingModeLaw, check_elements, parameter
 
@@ -42,7 +44,7 @@ class Smc(FirstOrderSlidingModeLaw):
     parameters_class = SmcParameters
     sliding_description = "Sliding variable S0 = de + c01 e of eq. 30"
 
-    def surface(self, e, de):
+    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """S0 = de + c01 e and dS0/dt - dde = c01 de."""
         c01 = self.params.c01
         return de + c01 * e, c01 * de

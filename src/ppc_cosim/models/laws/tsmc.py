@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..params import in_open_interval, positive
 from .common import (
     BASELINE_SWITCHING_GAIN,
@@ -58,7 +60,7 @@ class Tsmc(FirstOrderSlidingModeLaw):
     parameters_class = TsmcParameters
     sliding_description = "Sliding variable S1 = de + c11 sig(e)^k11 of eq. 31"
 
-    def surface(self, e, de):
+    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """S1 and dS1/dt - dde = c11 k11 |e|^(k11 - 1) de (guarded)."""
         p = self.params
         S = de + p.c11 * sig(e, p.kappa11)
