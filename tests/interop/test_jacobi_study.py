@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from ppc_cosim.cosim.jacobi_study import format_table, kept_steps, run_study, study_cases
 from ppc_cosim.cosim.scenario import load_scenario
+from ppc_cosim.errors import ScenarioError
 
 
 def test_ppc_stsmc_leaves_its_envelope_at_1_ms_and_keeps_it_at_half(paper_scenario):
@@ -20,10 +23,30 @@ def test_ppc_stsmc_leaves_its_envelope_at_1_ms_and_keeps_it_at_half(paper_scenar
     assert coarse.status == "failed" and not coarse.kept
     assert math.isclose(coarse.end_time, 12.032) and "joint 3" in coarse.message
     assert coarse.rows == 12033  # rows 0..k: doStep(t_k) failed
+    failure = coarse.failure
+    assert (failure.instance, failure.call, failure.status) == ("controller", "fmi2DoStep", "DISCARD")
+    # the joint and e/psi from the recorded rows are those the controller FMU computed and logged itself
+    assert failure.envelope.joint == 3 and failure.envelope.normalised_error < -1.0
+    assert (
+        f"joint 3 (1-based) at t = 12.032 s: normalised error e/psi = {failure.envelope.normalised_error:.6g}"
+        in (coarse.message)
+    )
     assert fine.status == "ok" and fine.kept and fine.worst_margin > 0.05 and fine.rows == 24201
     assert kept_steps(rows) == {"PPC_STSMC": 5e-4}
     table = format_table(rows)
     assert (
-        "failed at t = 12.032 s (joint 3" in table
+        f"failed at t = 12.032 s (joint 3, e/psi = {failure.envelope.normalised_error:.6g})" in table
         and "| PPC_STSMC | jacobi | 0.5 ms | paper defaults | kept" in table
     )
+
+
+def test_a_scenario_without_the_controller_instance_is_a_one_line_error(tmp_path):
+    """study_cases on a scenario with no instance 'controller' names the role and the instances it has."""
+    path = tmp_path / "one.toml"
+    path.write_text(
+        '[experiment]\nstop = 1.0\nstep = 0.1\n[instances.plant]\nfmu = "Plant.fmu"\n', encoding="utf-8"
+    )
+    with pytest.raises(
+        ScenarioError, match=r"varies the controller instance 'controller'; .* instances plant as"
+    ):
+        study_cases(load_scenario(path))

@@ -46,6 +46,16 @@ def test_libcosim_equals_the_jacobi_master_bit_for_bit_on_a_binary_step(paper_sc
         assert list(x.columns) == list(y.columns)
         assert x.shape == y.shape and x.shape[0] > 3000
         np.testing.assert_array_equal(x.to_numpy(), y.to_numpy(), err_msg=a.name)
+    # the failure's fields: the same time and envelope exit (from the same rows); libcosim cannot name the FMU
+    fmpy_failure, libcosim_failure = ours[0].failure, theirs[0].failure
+    assert (fmpy_failure.instance, fmpy_failure.call) == ("controller", "fmi2DoStep")
+    assert (libcosim_failure.instance, libcosim_failure.call, libcosim_failure.status) == (
+        None,
+        "cosim_execution_step",
+        None,
+    )
+    assert libcosim_failure.time == fmpy_failure.time and libcosim_failure.envelope == fmpy_failure.envelope
+    assert fmpy_failure.envelope is not None and abs(fmpy_failure.envelope.normalised_error) >= 1.0
 
 
 def test_libcosim_matches_the_jacobi_master_on_the_paper_task(paper_scenario, tmp_path):

@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from ppc_cosim.cli import main
+from ppc_cosim.cosim.outcome import Failure
 from ppc_cosim.cosim.results import read_summary
 from ppc_cosim.cosim.runner import run_one, run_scenario
 from ppc_cosim.cosim.scenario import load_scenario, plan_runs
@@ -116,12 +117,15 @@ def test_failing_fmu_keeps_rows_and_exits_non_zero(
 
 
 @pytest.mark.parametrize(
-    ("mode", "integrator_calls"), [(1, ["terminate", "free"]), (2, [])], ids=["discard", "fatal"]
+    ("mode", "status", "integrator_calls"),
+    [(1, "DISCARD", ["terminate", "free"]), (2, "FATAL", [])],
+    ids=["discard", "fatal"],
 )
 def test_fmus_are_ended_as_fmi_allows_after_a_failure(
-    tiny_dir, write_scenario, tmp_path, monkeypatch, mode, integrator_calls
+    tiny_dir, write_scenario, tmp_path, monkeypatch, mode, status, integrator_calls
 ):
-    """After a failure a healthy or discarding FMU is terminated and freed, a fatal one is left alone."""
+    """After a failure a healthy or discarding FMU is terminated and freed, a fatal one is left alone;
+    the outcome's failure fields name the integrator's fmi2DoStep at t = 0.2 s and its status."""
     from fmpy.fmi2 import FMU2Slave
 
     calls: dict[str, list[str]] = {}
@@ -148,6 +152,9 @@ def test_fmus_are_ended_as_fmi_allows_after_a_failure(
     """
     result, frame = _run(write_scenario(text), tmp_path)
     assert result.status == "failed" and len(frame) == 21
+    assert result.failure is not None and math.isclose(result.failure.time, 0.2, rel_tol=1e-12)
+    assert result.failure == Failure(result.failure.time, "integrator", "fmi2DoStep", status, None)
+    assert f"fmi2DoStep at t = 0.2 s returned {status}" in result.message  # the same facts, as text
     assert calls.get("gain") == ["terminate", "free"]
     assert calls.get("integrator", []) == integrator_calls
 
@@ -155,7 +162,8 @@ def test_fmus_are_ended_as_fmi_allows_after_a_failure(
 def test_rejected_start_value_is_a_one_line_error_naming_instance_and_variable(
     tiny_dir, write_scenario, tmp_path
 ):
-    """A start value the FMU rejects in initialisation fails the run with the FMU's message and no rows."""
+    """A start value the FMU rejects in initialisation fails the run with the FMU's message and no rows;
+    the failure's fields: no time (initialisation), fmi2Fatal (what pythonfmu returns for a raise)."""
     text = f"""
         [experiment]
         stop = 0.1
@@ -173,6 +181,7 @@ def test_rejected_start_value_is_a_one_line_error_naming_instance_and_variable(
         "x0 = -1.0 is invalid",
     ):
         assert part in result.message
+    assert result.failure == Failure(None, "integrator", "fmi2ExitInitializationMode", "FATAL", None)
 
 
 def test_plant_rejecting_its_integrator_through_the_cli(paper_like_text, write_scenario, tmp_path, capsys):

@@ -12,11 +12,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ppc_cosim.cosim.metrics import performance_bound
+import ppc_cosim
+import ppc_cosim.cosim.sweep as sweep_package
 from ppc_cosim.cosim.results import SUMMARY_COLUMNS
 from ppc_cosim.cosim.runner import run_one, run_scenario
 from ppc_cosim.cosim.scenario import load_scenario, plan_sweep
-from ppc_cosim.cosim.sweep import SWEEP_METRIC_COLUMNS, read_sweep_csv, run_sweep, sweep_columns
+from ppc_cosim.cosim.sweep import SWEEP_METRIC_COLUMNS, dask_client, read_sweep_csv, run_sweep, sweep_columns
 
 GRID = """
     [sweep]
@@ -114,7 +115,7 @@ def test_first_violation_time_and_kept_csvs_match_the_recorded_rows(grid_sweep):
         assert len(frame) == row["rows"]
         t = frame["time"].to_numpy()
         e = np.column_stack([frame[f"plant.q[{j}]"] - frame[f"reference.q_ref[{j}]"] for j in (1, 2, 3)])
-        psi = performance_bound(t, [0.34, 0.15, 0.30], [1e-3] * 3, 1.5)
+        psi = (np.array([0.34, 0.15, 0.30]) - 1e-3) * np.exp(-1.5 * t[:, None]) + 1e-3  # paper eq. 12
         outside = np.flatnonzero(np.any(np.abs(e) >= psi, axis=1))
         if outside.size:
             left += 1
@@ -230,3 +231,24 @@ def test_replot_redraws_the_figures_from_sweep_csv(grid_sweep):
     assert code == 0
     assert len(list(figures.iterdir())) == 3
     assert "**SMC**: rms_ee (m)" in stdout.getvalue()
+
+
+def _ppc_cosim_files() -> tuple[str, str]:
+    """On a worker: the files ppc_cosim and ppc_cosim.cosim.sweep are imported from."""
+    import ppc_cosim.cosim.sweep
+
+    return ppc_cosim.__file__, ppc_cosim.cosim.sweep.__file__
+
+
+def test_workers_import_the_clients_ppc_cosim_past_a_partial_copy_on_sys_path(tmp_path, monkeypatch):
+    """A folder with a partial ppc_cosim ahead on sys.path (as pythonfmu leaves an FMU's resources) does
+    not reach a LocalCluster's workers: they import ppc_cosim and its sweep package from the client's copy."""
+    decoy = tmp_path / "resources"
+    (decoy / "ppc_cosim").mkdir(parents=True)
+    (decoy / "ppc_cosim" / "__init__.py").write_text(
+        '"""A partial copy, as in an FMU."""\n', encoding="utf-8"
+    )
+    monkeypatch.syspath_prepend(str(decoy))
+    with dask_client(workers=1) as client:
+        (answer,) = client.run(_ppc_cosim_files).values()
+    assert tuple(answer) == (ppc_cosim.__file__, sweep_package.__file__)

@@ -17,9 +17,15 @@ HELP = "run a scenario file and write its CSVs and summary.csv"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cosim.runner import ENGINES
-
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML, see docs/scenarios.md)")
+    add_scenario_options(parser)
+    parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
+
+
+def add_scenario_options(parser: argparse.ArgumentParser) -> None:
+    """--out, --master, --stop, --fmus and --engine: the options of a command that runs a scenario."""
+    from ..cosim.engines import ENGINES
+
     parser.add_argument("--out", help="output folder (default: results/<scenario name>)")
     parser.add_argument(
         "--master", choices=ALGORITHMS, help="master algorithm, overriding the scenario's (default: its own)"
@@ -30,24 +36,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenario's paths"
     )
-    parser.add_argument("--engine", choices=sorted(ENGINES), default="fmpy", help="co-simulation engine")
-    parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
+    parser.add_argument(
+        "--engine",
+        default="fmpy",
+        help=f"co-simulation engine: {' or '.join(sorted(ENGINES))} (default: fmpy)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from ..cosim.engines import engine_named
     from ..cosim.results import format_table4
-    from ..cosim.runner import ENGINES, run_scenario
+    from ..cosim.runner import run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
 
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
     )
-    check = getattr(ENGINES[args.engine], "check_scenario", None)
-    if check is not None:  # an engine that cannot run this scenario says so before anything runs
-        check(scenario)
+    engine_named(args.engine).check_scenario(scenario)  # an engine that cannot run it says so first
     out = Path(args.out) if args.out else Path("results") / scenario.name
     results = run_scenario(scenario, out, engine=args.engine)
     if args.figures:

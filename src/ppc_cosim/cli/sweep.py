@@ -18,18 +18,16 @@ from __future__ import annotations
 
 import argparse
 
-from ..cosim.scenario import ALGORITHMS
-
 NAME = "sweep"
 HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) on Dask"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cosim.runner import ENGINES
     from ..cosim.sweep import DEFAULT_RETRIES
+    from .run import add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [sweep] table")
-    parser.add_argument("--out", help="output folder (default: results/<scenario name>)")
+    add_scenario_options(parser)
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -46,14 +44,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help=f"Dask retries of a task whose worker died or that raised (default: {DEFAULT_RETRIES})",
     )
-    parser.add_argument("--stop", type=float, help="stop time in s, overriding the scenario's")
-    parser.add_argument(
-        "--master", choices=ALGORITHMS, help="master algorithm, overriding the scenario's (default: its own)"
-    )
-    parser.add_argument(
-        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenario's paths"
-    )
-    parser.add_argument("--engine", choices=sorted(ENGINES), default="fmpy", help="co-simulation engine")
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     parser.add_argument(
         "--replot",
@@ -65,10 +55,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from ..cosim.engines import engine_named
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
-    from ..cosim.sweep import run_sweep
-    from ..cosim.sweep_figures import format_sweep_tables
+    from ..cosim.sweep import format_sweep_tables, run_sweep
 
     if args.retries < 0:
         from ..errors import PpcCosimError
@@ -82,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / scenario.name
     if args.replot:
         return _replot(scenario, out)
+    engine_named(args.engine)  # an unknown engine is refused before anything is built or started
     build_missing_fmus([scenario])
     result = run_sweep(
         scenario,
@@ -106,8 +97,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _replot(scenario, out) -> int:
     """Figures and tables from an existing OUT/sweep.csv."""
-    from ..cosim.sweep import read_sweep_csv, sweep_columns
-    from ..cosim.sweep_figures import format_sweep_tables, make_sweep_figures
+    from ..cosim.sweep import format_sweep_tables, make_sweep_figures, read_sweep_csv, sweep_columns
     from ..errors import PpcCosimError
 
     rows = read_sweep_csv(out / "sweep.csv")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import performance_bound
+from .metrics import prescribed_envelope
 from .results import vector_columns
 from .scenario import MetricsSpec
 
@@ -78,9 +78,9 @@ def make_figures(runs: Mapping[str, object], out_dir: str | Path, spec: MetricsS
             ax.plot(t, e, color=colours[name], lw=1.0, label=name)
             late = t >= zoom_from
             inset.plot(t[late], e[late], color=colours[name], lw=0.8)
-            if not psi_drawn and spec.psi0 is not None and len(spec.psi0) == n:
-                psi_inf = np.broadcast_to(np.asarray(spec.psi_inf, dtype=float), (n,))
-                psi = performance_bound(t, spec.psi0, psi_inf, spec.mu)[:, j]
+            envelope = prescribed_envelope(t, spec, n) if not psi_drawn else None
+            if envelope is not None:
+                psi = envelope[:, j]
                 for sign, factor in ((1.0, spec.du), (-1.0, spec.dl)):
                     ax.plot(t, sign * factor * psi, "k--", lw=0.8, label="envelope" if sign > 0 else None)
                     inset.plot(t[late], sign * factor * psi[late], "k--", lw=0.6)

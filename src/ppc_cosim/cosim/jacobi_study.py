@@ -21,7 +21,6 @@ measured table.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -29,8 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import performance_bound
-from .results import run_metrics, vector_columns
+from ..errors import PpcCosimError, ScenarioError
+from .engines import engine_named
+from .outcome import Failure
+from .results import envelope_margins, run_metrics
+from .runner import execute
 from .scenario import Experiment, Scenario, plan_runs
 
 __all__ = ["StudyCase", "StudyRow", "study_cases", "run_case", "run_study", "format_table", "kept_steps"]
@@ -61,7 +63,7 @@ class StudyCase:
 
 @dataclass(frozen=True)
 class StudyRow:
-    """The measured outcome of one case (times in s, RMS in m)."""
+    """The measured outcome of one case (times in s, RMS in m); ``failure`` for a run that failed."""
 
     case: StudyCase
     status: str
@@ -73,6 +75,7 @@ class StudyRow:
     worst_margin: float
     rms: tuple[float, float, float]
     wall_time: float
+    failure: Failure | None = None
 
 
 def study_cases(
@@ -84,8 +87,16 @@ def study_cases(
     """The study's runs: Gauss-Seidel at the scenario's step (if asked), Jacobi at each step, extras.
 
     ``extras``: (controller name, start values) pairs, each run under Jacobi at every step.
+    ScenarioError if the scenario has no controller instance (``[metrics] controller``).
     """
-    controller = scenario.instance(scenario.metrics.controller or "controller")
+    role = scenario.metrics.controller or "controller"
+    names = [i.name for i in scenario.instances]
+    if role not in names:
+        raise ScenarioError(
+            f"{scenario.path}: the Jacobi study varies the controller instance {role!r}; "
+            f"expected one of the instances {', '.join(names)} as [metrics] controller"
+        )
+    controller = scenario.instance(role)
     cases: list[StudyCase] = []
     by_name = {fmu.stem: fmu for fmu in controller.fmus}
     if gauss_seidel:
@@ -114,41 +125,39 @@ def _case_scenario(scenario: Scenario, case: StudyCase) -> Scenario:
 
 
 def run_case(scenario: Scenario, case: StudyCase, engine: str = "fmpy") -> StudyRow:
-    """Run one case in memory (no CSV) and measure it."""
-    from .runner import ENGINES
+    """Run one case in memory (no CSV) with :func:`~ppc_cosim.cosim.runner.execute` and measure it.
 
+    Raises the one-line PpcCosimError of an engine that cannot run the case
+    (an unknown engine, libcosim and Gauss-Seidel, a missing FMU).
+    """
     (plan,) = plan_runs(_case_scenario(scenario, case))
-    outcome = ENGINES[engine](plan, None, None)
-    table = {name: outcome.data[:, i] for i, name in enumerate(outcome.columns)}
-    spec = plan.metrics
+    result = execute(plan, engine, keep_outcome=True)
+    outcome = result.outcome
+    if outcome is None:  # the engine did not run the plan: the study stops, as for a bad scenario
+        raise PpcCosimError(result.message)
+    table = outcome.table
     time = table["time"]
-    names = list(table)
-    q = np.column_stack([table[c] for c in vector_columns(names, spec.plant, "q")])
-    q_ref = np.column_stack([table[c] for c in vector_columns(names, spec.reference, "q_ref")])
-    error = q - q_ref
-    psi_inf = np.broadcast_to(np.asarray(spec.psi_inf, dtype=float), (error.shape[1],))
-    psi = performance_bound(time, spec.psi0, psi_inf, spec.mu)
-    margin = np.minimum(spec.du - error / psi, error / psi + spec.dl).min(axis=1)
+    margins = envelope_margins(table, plan.metrics)
+    margin = margins.min(axis=1) if margins is not None else np.empty(0)
     outside = np.flatnonzero(margin <= 0.0)
-    first_exit = float(time[outside[0]]) if outside.size else math.nan
     end_time = float(time[-1]) if time.size else math.nan
-    if not outcome.ok:  # the failing doStep(t_k) is at the last recorded row's time
-        match = re.search(r"at t = ([0-9.eE+-]+) s", outcome.message)
-        end_time = float(match.group(1)) if match else end_time
-    metrics = run_metrics(table, spec) if outcome.ok else {}
+    failure = outcome.failure
+    if failure is not None and failure.time is not None:  # the failing call's t (doStep(t_k): the last row's)
+        end_time = failure.time
+    metrics = run_metrics(table, plan.metrics) if outcome.ok else {}
     rms = tuple(float(metrics.get(k, math.nan)) for k in ("rms_x", "rms_y", "rms_z"))
-    kept = outcome.ok and not outside.size
     return StudyRow(
         case=case,
         status=outcome.status,
         message=outcome.message,
         rows=len(time),
         end_time=end_time,
-        kept=kept,
-        first_exit=first_exit,
+        kept=outcome.ok and not outside.size,
+        first_exit=float(time[outside[0]]) if outside.size else math.nan,
         worst_margin=float(margin.min()) if margin.size else math.nan,
         rms=rms,  # type: ignore[arg-type]
         wall_time=outcome.wall_time,
+        failure=failure,
     )
 
 
@@ -159,7 +168,8 @@ def _run_case_args(args) -> StudyRow:
 def run_study(
     scenario: Scenario, cases: Sequence[StudyCase], engine: str = "fmpy", jobs: int = 1, progress=None
 ) -> list[StudyRow]:
-    """Run every case (``jobs`` processes at a time), in the order given."""
+    """Run every case (``jobs`` processes at a time), in order; EngineError for an unknown engine."""
+    engine_named(engine)
     if jobs <= 1:
         rows = []
         for case in cases:
@@ -178,9 +188,10 @@ def run_study(
 
 def _result(row: StudyRow) -> str:
     if row.status != "ok":
-        joint = re.search(r"joint (\d+)", row.message)
-        ratio = re.search(r"e/psi = ([0-9.eE+-]+)", row.message)
-        detail = f"joint {joint.group(1)}, e/psi = {ratio.group(1)}" if joint and ratio else row.message
+        envelope = row.failure.envelope if row.failure is not None else None
+        detail = (
+            f"joint {envelope.joint}, e/psi = {envelope.normalised_error:.6g}" if envelope else row.message
+        )
         return f"{row.status} at t = {row.end_time:.6g} s ({detail})"
     if row.kept:
         return f"kept (worst margin {row.worst_margin:.3f})"

@@ -14,7 +14,9 @@ Row k of the result holds t_k and the recorded values as they stand when the
 master reaches t_k, before stepping. An fmi2Error, fmi2Fatal or fmi2Discard
 ends the run: the rows up to that point are kept, every FMU is ended as FMI
 2.0 allows (terminated and freed; after an error only freed; after a fatal
-status left alone), and the outcome says which FMU failed and what it logged. See docs/scenarios.md.
+status left alone), and the outcome says which FMU failed, in which call, and
+what it logged, in its message and as fields (:class:`~ppc_cosim.cosim.outcome.Failure`).
+See docs/scenarios.md.
 """
 
 from __future__ import annotations
@@ -24,14 +26,14 @@ import ctypes
 import signal
 import threading
 import time as _time
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
-from typing import Protocol
+from collections.abc import Iterator
 
 import numpy as np
 
-from .fmu_loader import LoadedFMU, LogRecord, open_fmu, status_label
+from .fmu_loader import LoadedFMU, open_fmu, status_label
+from .outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
 from .scenario import RunPlan
+from .start_values import StartValueError, fmpy_setters, set_start_values
 
 __all__ = ["CHUNK", "Outcome", "Recorder", "ProgressFn", "simulate"]
 
@@ -41,40 +43,12 @@ CHUNK = 250
 _C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
 
-class Recorder(Protocol):
-    """Where the master sends recorded rows (time first, then the columns), chunk by chunk."""
-
-    def write(self, rows: np.ndarray) -> None: ...
-
-
-ProgressFn = Callable[[int, int], None]
-"""progress(steps done, steps in total)."""
-
-
-@dataclass
-class Outcome:
-    """How a run ended: status "ok", "failed" or "interrupted", the rows, and the logs."""
-
-    name: str
-    status: str
-    message: str
-    data: np.ndarray
-    columns: list[str]
-    wall_time: float
-    logs: dict[str, list[LogRecord]] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """True if the run reached the stop time."""
-        return self.status == "ok"
-
-
 class _FailureError(Exception):
     """An FMI call returned error, fatal or discard (internal)."""
 
     def __init__(
         self,
-        slot: _Slot | None,
+        slot: _Slot,
         call: str,
         status: int,
         detail: str = "",
@@ -148,21 +122,12 @@ def interrupt_flag() -> Iterator[list[bool]]:
 
 
 def _set_start_values(slot: _Slot, plan: RunPlan, index: int) -> None:
-    fmu = slot.loaded.fmu
-    setters = {
-        "Real": fmu.setReal,
-        "Integer": fmu.setInteger,
-        "Enumeration": fmu.setInteger,
-        "Boolean": fmu.setBoolean,
-        "String": fmu.setString,
-    }
-    for var, value in plan.instances[index].start_values:
-        try:
-            setters[var.type]([var.vr], [value])
-        except Exception as exc:
-            status = getattr(exc, "status", 3)
-            slot.loaded.note_status(status)
-            raise _FailureError(slot, f"fmi2Set{var.type} of {var.name} = {value!r}", status) from None
+    try:
+        set_start_values(plan.instances[index].start_values, fmpy_setters(slot.loaded.fmu))
+    except StartValueError as exc:
+        slot.loaded.note_status(exc.status)
+        var, value = exc.variable, exc.value
+        raise _FailureError(slot, f"fmi2Set{var.type} of {var.name} = {value!r}", exc.status) from None
 
 
 def _initialise(slots: list[_Slot], plan: RunPlan, values: np.ndarray) -> None:
@@ -199,8 +164,6 @@ def _check_logged_errors(slot: _Slot, call: str) -> None:
 def _failure_message(plan: RunPlan, failure: _FailureError) -> str:
     slot = failure.slot
     when = f" at t = {failure.t:.6g} s" if failure.t is not None else " during initialisation"
-    if slot is None:
-        return f"run {plan.name}: {failure.call}{when}: {failure.detail}"
     logged = failure.detail or slot.loaded.error_message(slot.mark)
     prefix = f"{slot.name}: "
     if logged.startswith(prefix):
@@ -231,6 +194,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
     rows = 0
     flushed = 0
     status, message = "ok", ""
+    failure: Failure | None = None
 
     def flush(upto: int) -> None:
         nonlocal flushed
@@ -249,7 +213,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
             _initialise(slots, plan, values)
             np.take(values, rec_idx, out=record[0])
             rows = 1
-            step = _jacobi_steps if plan.algorithm == "jacobi" else _gauss_seidel_steps
+            groups = [ordered] if plan.algorithm == "jacobi" else [[slot] for slot in ordered]
             k = 0
             while k < n_steps:
                 if interrupted[0]:
@@ -257,7 +221,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
                     break
                 stop = min(k + CHUNK, n_steps)
                 try:
-                    step(ordered, values, record, rec_idx, e.start, e.step, k, stop)
+                    _steps(groups, values, record, rec_idx, e.start, e.step, k, stop)
                 except _StepError as done:
                     rows = done.k + 1
                     raise done.failure from None
@@ -266,21 +230,15 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
                 flush(rows)
                 if progress is not None:
                     progress(k, n_steps)
-        except _FailureError as failure:
-            status, message = "failed", _failure_message(plan, failure)
+        except _FailureError as error:
+            status, message = "failed", _failure_message(plan, error)
+            failure = Failure(error.t, error.slot.name, error.call, status_label(error.status))
         finally:
             flush(rows)
             for slot in slots:
                 slot.loaded.close()
-    return Outcome(
-        name=plan.name,
-        status=status,
-        message=message,
-        data=data[:rows],
-        columns=plan.column_names,
-        wall_time=_time.perf_counter() - started,
-        logs={slot.name: slot.loaded.log for slot in slots},
-    )
+    logs = {slot.name: slot.loaded.log for slot in slots}
+    return run_outcome(plan, status, message, data[:rows], started, logs, failure)
 
 
 class _StepError(Exception):
@@ -291,53 +249,31 @@ class _StepError(Exception):
         super().__init__(k)
 
 
-def _gauss_seidel_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
-    """Steps k0..k1-1: each instance in order takes its inputs as they stand, steps, publishes."""
+def _steps(groups, values, record, rec_idx, t0, h, k0, k1) -> None:
+    """Steps k0..k1-1: group by group, every instance of the group takes its inputs as they stand,
+    then all of them step, then all publish. Gauss-Seidel: one group per instance, in the
+    scenario's order; Jacobi: one group of every instance (all see the outputs of t_k)."""
     take = values.take  # the ndarray method: np.take adds a Python wrapper per call
     k = k0
     try:
         for k in range(k0, k1):
             t = t0 + k * h
-            for s in ordered:
-                if s.n_in:
-                    take(s.src, out=s.in_view)
-                    status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+            for group in groups:
+                for s in group:
+                    if s.n_in:
+                        take(s.src, out=s.in_view)
+                        status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+                        if status > 1:
+                            s.check("fmi2SetReal", status, t)
+                for s in group:
+                    status = s.do_step(s.c, t, h, 1)
                     if status > 1:
-                        s.check("fmi2SetReal", status, t)
-                status = s.do_step(s.c, t, h, 1)
-                if status > 1:
-                    s.check("fmi2DoStep", status, t)
-                if s.n_read:
-                    status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
-                    if status > 1:
-                        s.check("fmi2GetReal", status, t + h)
-            take(rec_idx, out=record[k + 1])
-    except _FailureError as failure:
-        raise _StepError(k, failure) from None
-
-
-def _jacobi_steps(ordered, values, record, rec_idx, t0, h, k0, k1) -> None:
-    """Steps k0..k1-1: every instance takes the outputs of t_k, then all step, then all publish."""
-    take = values.take  # the ndarray method: np.take adds a Python wrapper per call
-    k = k0
-    try:
-        for k in range(k0, k1):
-            t = t0 + k * h
-            for s in ordered:
-                if s.n_in:
-                    take(s.src, out=s.in_view)
-                    status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
-                    if status > 1:
-                        s.check("fmi2SetReal", status, t)
-            for s in ordered:
-                status = s.do_step(s.c, t, h, 1)
-                if status > 1:
-                    s.check("fmi2DoStep", status, t)
-            for s in ordered:
-                if s.n_read:
-                    status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
-                    if status > 1:
-                        s.check("fmi2GetReal", status, t + h)
+                        s.check("fmi2DoStep", status, t)
+                for s in group:
+                    if s.n_read:
+                        status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
+                        if status > 1:
+                            s.check("fmi2GetReal", status, t + h)
             take(rec_idx, out=record[k + 1])
     except _FailureError as failure:
         raise _StepError(k, failure) from None

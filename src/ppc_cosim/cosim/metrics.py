@@ -6,15 +6,21 @@ vector signals shape (N, k). Units follow the signals (m, rad, N m, s).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import PpcCosimError
+
+if TYPE_CHECKING:
+    from .scenario import MetricsSpec
 
 __all__ = [
     "RMS_WINDOW",
     "window_mask",
     "rms_error",
     "performance_bound",
+    "prescribed_envelope",
     "envelope_margin",
     "envelope_violations",
     "convergence_time",
@@ -52,6 +58,15 @@ def performance_bound(time: np.ndarray, psi0, psi_inf, mu: float) -> np.ndarray:
     psi0 = np.asarray(psi0, dtype=float)[None, :]
     psi_inf = np.asarray(psi_inf, dtype=float)[None, :]
     return (psi0 - psi_inf) * np.exp(-mu * time) + psi_inf
+
+
+def prescribed_envelope(time: np.ndarray, spec: MetricsSpec, joints: int) -> np.ndarray | None:
+    """Paper eq. 12 with the scenario's psi0, psi_inf (one for every joint, or one each) and mu,
+    shape (N, joints), rad; None if the scenario gives no psi0 for ``joints`` joints."""
+    if spec.psi0 is None or len(spec.psi0) != joints:
+        return None
+    psi_inf = np.broadcast_to(np.asarray(spec.psi_inf, dtype=float), (joints,))
+    return performance_bound(time, spec.psi0, psi_inf, spec.mu)
 
 
 def envelope_margin(error: np.ndarray, psi: np.ndarray, dl: float = 1.0, du: float = 1.0) -> np.ndarray:

@@ -23,9 +23,10 @@ from ..models.paper import TABLE4
 from .metrics import (
     control_energy,
     convergence_time,
+    envelope_margin,
     envelope_violations,
     max_abs_after,
-    performance_bound,
+    prescribed_envelope,
     rms_error,
     total_variation_rate,
 )
@@ -35,6 +36,11 @@ __all__ = [
     "SUMMARY_COLUMNS",
     "CsvRecorder",
     "read_run_csv",
+    "read_rows_csv",
+    "vector_columns",
+    "joint_errors",
+    "envelope_margins",
+    "run_metrics",
     "summary_row",
     "write_summary",
     "read_summary",
@@ -125,6 +131,31 @@ def vector_columns(columns: Iterable[str], instance: str | None, variable: str) 
     return [name for _, name in sorted(found)]
 
 
+def joint_errors(table: Mapping[str, np.ndarray], spec: MetricsSpec) -> np.ndarray | None:
+    """e = plant.q - reference.q_ref, shape (N, joints), rad; None without both vectors (of one length)."""
+    names = list(table.keys())
+    q = vector_columns(names, spec.plant, "q")
+    q_ref = vector_columns(names, spec.reference, "q_ref")
+    if not q or len(q) != len(q_ref):
+        return None
+    return np.column_stack(
+        [
+            np.asarray(table[a], dtype=float) - np.asarray(table[b], dtype=float)
+            for a, b in zip(q, q_ref, strict=True)
+        ]
+    )
+
+
+def envelope_margins(table: Mapping[str, np.ndarray], spec: MetricsSpec) -> np.ndarray | None:
+    """min(du - e/psi, e/psi + dl) of every row and joint (paper eq. 13; <= 0 outside), with psi(t) of
+    eq. 12; None without plant.q and reference.q_ref or without the scenario's psi0 for those joints."""
+    error = joint_errors(table, spec)
+    if error is None:
+        return None
+    psi = prescribed_envelope(np.asarray(table["time"], dtype=float), spec, error.shape[1])
+    return envelope_margin(error, psi, spec.dl, spec.du) if psi is not None else None
+
+
 def _blank_metrics() -> dict[str, float]:
     return {key: math.nan for key in SUMMARY_COLUMNS[1:12]}
 
@@ -146,21 +177,18 @@ def run_metrics(table: Mapping[str, np.ndarray], spec: MetricsSpec) -> dict[str,
 
     ee = vector_columns(names, spec.plant, "ee")
     ee_ref = vector_columns(names, spec.reference, "ee_ref")
-    q = vector_columns(names, spec.plant, "q")
-    q_ref = vector_columns(names, spec.reference, "q_ref")
     tau = vector_columns(names, spec.controller, "tau")
     covered = time.size > 1 and time[0] <= spec.window[0] + 1e-9 and time[-1] >= spec.window[1] - 1e-9
     if ee and len(ee) == len(ee_ref) and covered:
         result["rms_x"], result["rms_y"], result["rms_z"] = (
             float(v) for v in rms_error(time, matrix(ee), matrix(ee_ref), spec.window)[:3]
         )
-    if q and len(q) == len(q_ref):
-        error = matrix(q) - matrix(q_ref)
+    error = joint_errors(table, spec)
+    if error is not None:
         if time[-1] >= spec.transient:
             result["max_abs_e_after_transient"] = float(np.max(max_abs_after(time, error, spec.transient)))
-        if spec.psi0 is not None and len(spec.psi0) == error.shape[1]:
-            psi_inf = np.broadcast_to(np.asarray(spec.psi_inf, dtype=float), (error.shape[1],))
-            psi = performance_bound(time, spec.psi0, psi_inf, spec.mu)
+        psi = prescribed_envelope(time, spec, error.shape[1])
+        if psi is not None:
             count, worst = envelope_violations(error, psi, spec.dl, spec.du)
             result["envelope_violations"], result["envelope_worst_margin"] = count, worst
         threshold = np.broadcast_to(np.asarray(spec.convergence_threshold, dtype=float), (error.shape[1],))
@@ -227,27 +255,34 @@ def write_summary(path: str | Path, rows: Sequence[Mapping[str, object]]) -> Pat
 
 def read_summary(path: str | Path) -> list[dict[str, object]]:
     """summary.csv as a list of rows (numbers as float, blanks as NaN)."""
+    rows = read_rows_csv(path, "the summary")
+    if rows and "run" not in rows[0]:
+        raise PpcCosimError(f"{path}: no 'run' column; expected a ppc-cosim summary.csv")
+    return rows
+
+
+TEXT_COLUMNS = ("run", "status", "message", "algorithm")
+"""The columns of summary.csv and sweep.csv that hold text; the others hold numbers."""
+
+
+def read_rows_csv(path: str | Path, what: str) -> list[dict[str, object]]:
+    """A CSV of rows: the TEXT_COLUMNS as str, the others as float (blank as NaN) where they parse."""
     path = Path(path)
     try:
         with path.open(newline="", encoding="utf-8") as stream:
             rows = list(csv.DictReader(stream))
     except OSError as exc:
-        raise PpcCosimError(f"{path}: cannot read the summary: {exc.strerror}") from None
-    if rows and "run" not in rows[0]:
-        raise PpcCosimError(f"{path}: no 'run' column; expected a ppc-cosim summary.csv")
-    parsed = []
-    for row in rows:
-        item: dict[str, object] = {}
-        for key, value in row.items():
-            if key in ("run", "status", "message", "algorithm"):
-                item[key] = value
-            else:
-                try:
-                    item[key] = float(value) if value != "" else math.nan
-                except ValueError:
-                    item[key] = value
-        parsed.append(item)
-    return parsed
+        raise PpcCosimError(f"{path}: cannot read {what}: {exc.strerror}") from None
+    return [{key: _parse_cell(key, value) for key, value in row.items()} for row in rows]
+
+
+def _parse_cell(key: str, value: str) -> object:
+    if key in TEXT_COLUMNS:
+        return value
+    try:
+        return float(value) if value != "" else math.nan
+    except ValueError:
+        return value
 
 
 def _num(value: object, width: int = 11) -> str:

@@ -1,22 +1,24 @@
-"""Run scenarios: one run = one engine call, its CSV and its summary row.
+"""Run scenarios: one run = one :func:`execute` call (engine, outcome, summary row), and its CSV.
 
 An *engine* is a function ``engine(plan, recorder, progress) -> Outcome``
-(see :func:`ppc_cosim.cosim.master.simulate`, the FMPy engine). Engines are looked
-up by name in :data:`ENGINES`, so another one (libcosim) plugs in with
-:func:`register_engine`. :func:`run_one` takes only picklable arguments, so a
-process pool can call it.
+(see :func:`ppc_cosim.cosim.master.simulate`, the FMPy engine), found by name
+with :func:`~ppc_cosim.cosim.engines.engine_named`. :func:`execute` is the
+one way to run a plan: ``ppc-cosim run`` and ``paper`` (through
+:func:`run_one`), the sweep's Dask task and the Jacobi study all call it.
+:func:`run_one` takes only picklable arguments, so a process pool can call it.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import PpcCosimError
-from .engines import LazyEngine
-from .master import Outcome, ProgressFn, Recorder, simulate
+from .engines import ENGINES, Engine, engine_named
+from .outcome import Failure, Outcome, ProgressFn
 from .progress import RunProgress
 from .results import CsvRecorder, summary_row, write_summary
 from .scenario import RunPlan, Scenario, plan_runs
@@ -25,27 +27,23 @@ __all__ = [
     "ENGINES",
     "Engine",
     "RunResult",
-    "register_engine",
+    "engine_named",
+    "execute",
     "run_jobs_parallel",
     "run_one",
     "run_plans",
     "run_scenario",
 ]
 
-Engine = Callable[[RunPlan, Recorder | None, ProgressFn | None], Outcome]
-
-ENGINES: dict[str, Engine] = {"fmpy": simulate, "libcosim": LazyEngine("ppc_cosim.cosim.engines.libcosim")}
-"""Engines by name; "fmpy" is the default; "libcosim" imports libcosimpy only when it runs."""
-
-
-def register_engine(name: str, engine: Engine) -> None:
-    """Make ``engine`` available as ``run_scenario(..., engine=name)`` and ``--engine name``."""
-    ENGINES[name] = engine
-
 
 @dataclass(frozen=True)
 class RunResult:
-    """One finished run: its status, its CSV and its summary.csv row."""
+    """One finished run: its status, its CSV, its summary.csv row and, if it failed, the failure.
+
+    ``outcome`` is the engine's Outcome with the recorded rows, kept only when
+    asked for (``execute(..., keep_outcome=True)``); None also when the engine
+    could not run the plan at all (a PpcCosimError, in ``message``).
+    """
 
     name: str
     status: str
@@ -53,6 +51,8 @@ class RunResult:
     csv: Path | None
     summary: dict
     wall_time: float
+    failure: Failure | None = None
+    outcome: Outcome | None = None
 
     @property
     def ok(self) -> bool:
@@ -60,31 +60,58 @@ class RunResult:
         return self.status == "ok"
 
 
+def execute(
+    plan: RunPlan,
+    engine: str = "fmpy",
+    recorder: CsvRecorder | None = None,
+    progress: ProgressFn | None = None,
+    keep_outcome: bool = False,
+) -> RunResult:
+    """Run ``plan`` with the engine called ``engine``: its RunResult; never raises for a failing FMU.
+
+    The rows go to ``recorder`` (then finished: NAME.csv, or NAME.failed.csv
+    for a run that did not complete), steps to ``progress``. An engine's
+    PpcCosimError (an FMU it cannot load, a plan it cannot run) is a
+    ``failed`` result; an unknown engine raises EngineError; a
+    KeyboardInterrupt (a second Ctrl-C) finishes the recorder and propagates.
+    """
+    simulate = engine_named(engine)
+    try:
+        outcome = simulate(plan, recorder, progress)
+    except PpcCosimError as exc:
+        csv = recorder.finish(ok=False) if recorder is not None else None
+        row = summary_row(plan.name, "failed", str(exc), None, plan.metrics, plan.algorithm)
+        return RunResult(plan.name, "failed", str(exc), csv, row, math.nan)
+    except KeyboardInterrupt:
+        if recorder is not None:
+            recorder.finish(ok=False)
+        raise
+    csv = recorder.finish(ok=outcome.ok) if recorder is not None else None
+    row = summary_row(
+        plan.name,
+        outcome.status,
+        outcome.message,
+        outcome.table,
+        plan.metrics,
+        plan.algorithm,
+        outcome.wall_time,
+    )
+    kept = outcome if keep_outcome else None
+    return RunResult(
+        plan.name, outcome.status, outcome.message, csv, row, outcome.wall_time, outcome.failure, kept
+    )
+
+
 def run_one(
     plan: RunPlan, out_dir: str | Path, engine: str = "fmpy", progress: ProgressFn | None = None
 ) -> RunResult:
     """Run one plan into ``out_dir/NAME.csv`` (or NAME.failed.csv); never raises for a failing FMU.
 
-    A KeyboardInterrupt (a second Ctrl-C) keeps the rows in NAME.failed.csv and propagates.
+    An unknown engine raises EngineError before any file is made. A
+    KeyboardInterrupt (a second Ctrl-C) keeps the rows in NAME.failed.csv and propagates.
     """
-    if engine not in ENGINES:
-        raise PpcCosimError(f"unknown engine {engine!r}: expected one of {', '.join(sorted(ENGINES))}")
-    recorder = CsvRecorder(out_dir, plan.name, plan.column_names)
-    try:
-        outcome = ENGINES[engine](plan, recorder, progress)
-    except PpcCosimError as exc:
-        path = recorder.finish(ok=False)
-        row = summary_row(plan.name, "failed", str(exc), None, plan.metrics, plan.algorithm)
-        return RunResult(plan.name, "failed", str(exc), path, row, float("nan"))
-    except KeyboardInterrupt:
-        recorder.finish(ok=False)
-        raise
-    path = recorder.finish(ok=outcome.ok)
-    table = {name: outcome.data[:, i] for i, name in enumerate(outcome.columns)}
-    row = summary_row(
-        plan.name, outcome.status, outcome.message, table, plan.metrics, plan.algorithm, outcome.wall_time
-    )
-    return RunResult(plan.name, outcome.status, outcome.message, path, row, outcome.wall_time)
+    engine_named(engine)
+    return execute(plan, engine, CsvRecorder(out_dir, plan.name, plan.column_names), progress)
 
 
 def run_plans(

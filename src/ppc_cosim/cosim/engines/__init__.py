@@ -1,10 +1,11 @@
-"""Co-simulation engines besides the FMPy master (:func:`ppc_cosim.cosim.master.simulate`).
+"""The co-simulation engines by name, looked up in one place: :func:`engine_named`.
 
 An engine is a function ``engine(plan, recorder, progress) -> Outcome``
-(docs/scenarios.md, "Engines"). The ones here depend on optional or heavy
-packages, so :mod:`ppc_cosim.cosim.runner` registers them as :class:`LazyEngine`
-entries: the engine's module is imported on first use only, and that
-module imports its third-party package only inside the run.
+(docs/scenarios.md, "Engines"): ``"fmpy"`` is the project's FMPy master
+(:func:`ppc_cosim.cosim.master.simulate`), ``"libcosim"`` the Open
+Simulation Platform's (:mod:`ppc_cosim.cosim.engines.libcosim`, Jacobi
+only). Each is a :class:`LazyEngine`: its module is imported on first use
+only, and libcosim's imports its third-party package only inside the run.
 
 An engine module may define ``check_scenario(scenario)``: it raises
 :class:`EngineError` (one line) for a scenario the engine cannot run, and
@@ -14,15 +15,23 @@ An engine module may define ``check_scenario(scenario)``: it raises
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ...errors import PpcCosimError
 
-__all__ = ["EngineError", "LazyEngine"]
+if TYPE_CHECKING:
+    from ..outcome import Outcome, ProgressFn, Recorder
+    from ..scenario import RunPlan
+
+__all__ = ["ENGINES", "Engine", "EngineError", "LazyEngine", "engine_named"]
+
+Engine = Callable[["RunPlan", "Recorder | None", "ProgressFn | None"], "Outcome"]
 
 
 class EngineError(PpcCosimError):
-    """An engine cannot run this scenario, or its package is missing."""
+    """An engine cannot run this scenario, or its package is missing, or there is no engine of that name."""
 
 
 class LazyEngine:
@@ -54,3 +63,18 @@ class LazyEngine:
 
     def __repr__(self) -> str:
         return f"LazyEngine({self.module_name!r}, {self.function!r})"
+
+
+ENGINES: dict[str, LazyEngine] = {
+    "fmpy": LazyEngine("ppc_cosim.cosim.master"),
+    "libcosim": LazyEngine("ppc_cosim.cosim.engines.libcosim"),
+}
+"""The engines by name; "fmpy" is the default."""
+
+
+def engine_named(name: str) -> LazyEngine:
+    """The engine called ``name`` (EngineError, one line, if there is none)."""
+    try:
+        return ENGINES[name]
+    except KeyError:
+        raise EngineError(f"unknown engine {name!r}: expected one of {', '.join(sorted(ENGINES))}") from None

@@ -27,7 +27,8 @@ level is set to WARNING, its debug output is noise), which writes to the
 process's standard output; during a run the engine points file descriptor 1
 at stderr, so they appear on stderr like the fmpy engine's. They cannot be
 collected into ``Outcome.logs``, which stays empty. A failing step ends the run with libcosim's last error
-message; rows up to the failing step are kept.
+message; rows up to the failing step are kept; the outcome's ``failure`` has the time and the call,
+not the instance or its fmi2Status, which libcosim's API does not report.
 """
 
 from __future__ import annotations
@@ -46,8 +47,10 @@ import numpy as np
 
 from ..build import ENTRY_MARKER
 from ..fmu_loader import hold_stolen_reference
-from ..master import CHUNK, Outcome, ProgressFn, Recorder, interrupt_flag
+from ..master import CHUNK, interrupt_flag
+from ..outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
 from ..scenario import RunPlan, Scenario
+from ..start_values import Setter, StartValueError, set_start_values
 from . import EngineError
 
 __all__ = ["check_plan", "check_scenario", "simulate", "NANOSECONDS"]
@@ -239,20 +242,14 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
             raise FMUFileError(f"{spec.fmu}: libcosim cannot add instance {spec.name}: {message}")
         index_of[plan_index] = slave_index
 
-    setters = {
-        "Real": execution.real_initial_value,
-        "Integer": execution.integer_initial_value,
-        "Enumeration": execution.integer_initial_value,
-        "Boolean": execution.boolean_initial_value,
-        "String": execution.string_initial_value,
-    }
     for plan_index, spec in enumerate(plan.instances):
-        for var, value in spec.start_values:
-            if not setters[var.type](index_of[plan_index], var.vr, value):
-                raise EngineError(
-                    f"run {plan.name}: instance {spec.name}: libcosim rejected the start value "
-                    f"{var.name} = {value!r}: {get_last_error_message()}"
-                )
+        try:
+            set_start_values(spec.start_values, _setters(execution, index_of[plan_index]))
+        except StartValueError as exc:
+            raise EngineError(
+                f"run {plan.name}: instance {spec.name}: libcosim rejected the start value "
+                f"{exc.variable.name} = {exc.value!r}: {get_last_error_message()}"
+            ) from None
     for plan_index, spec in enumerate(plan.instances):
         for var, source in zip(spec.inputs, plan.sources[plan_index], strict=True):
             src_index, src_var = owners[source]
@@ -278,6 +275,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
     data[:, 0] = e.start + np.arange(n_steps + 1) * e.step
     rows = 0
     status, message = "ok", ""
+    failure: Failure | None = None
 
     def fetch(upto: int) -> int:
         """Copy the samples of rows ``rows`` .. upto - 1 into ``data``; the new row count."""
@@ -305,18 +303,22 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
                 status = "failed"
                 reason = " ".join(get_last_error_message().split())  # one line (libcosim ends it with \n)
                 message = f"run {plan.name}: libcosim step failed {when}: {reason}"
+                # libcosim's API says only that the step failed, not which FMU or with which status
+                failure = Failure(e.time(done) if rows else None, None, "cosim_execution_step", None)
                 break
             rows = fetch(stop + 1)
             k = stop
             if progress is not None:
                 progress(k, n_steps)
     del execution, observer, slaves  # terminate and free the FMUs now, not at some later collection
-    return Outcome(
-        name=plan.name,
-        status=status,
-        message=message,
-        data=data[:rows],
-        columns=plan.column_names,
-        wall_time=_time.perf_counter() - started,
-        logs={},
-    )
+    return run_outcome(plan, status, message, data[:rows], started, failure=failure)
+
+
+def _setters(execution, slave_index: int) -> dict[str, Setter]:
+    """libcosim's initial-value setters of one slave (each returns False if libcosim rejects the value)."""
+    return {
+        "Real": lambda vr, value: execution.real_initial_value(slave_index, vr, value),
+        "Integer": lambda vr, value: execution.integer_initial_value(slave_index, vr, value),
+        "Boolean": lambda vr, value: execution.boolean_initial_value(slave_index, vr, value),
+        "String": lambda vr, value: execution.string_initial_value(slave_index, vr, value),
+    }

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scenario import SweepSpec
+from ..scenario import SweepSpec
 
 __all__ = ["make_sweep_figures", "format_sweep_tables", "safe_name"]
 
