@@ -2,35 +2,22 @@
 
 It uses the master's own per-instance buffers (``ppc_cosim.cosim.master._Slot``: resolved value
 references, ctypes arrays, views of the shared value vector) and makes the FMI calls of the
-master's ``_gauss_seidel_steps`` in the same order, with a clock read between them.
+master's ``_steps`` (Gauss-Seidel: one group per instance) in the same order, with a clock read between them.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
-from typing import Any
 
 import numpy as np
-from fmpy.fmi2 import FMU2Slave
 
-from ppc_cosim.cosim.fmu_loader import FmuVariable, open_fmu
+from ppc_cosim.cosim.fmu_loader import open_fmu
 from ppc_cosim.cosim.master import _Slot
 from ppc_cosim.cosim.scenario import RunPlan
+from ppc_cosim.cosim.start_values import fmpy_setters, set_start_values
 
 PARTS = ("set", "doStep", "get")
 """The timed parts of one instance's step: fmi2SetReal of its inputs, fmi2DoStep, fmi2GetReal."""
-
-
-def set_start_values(fmu: FMU2Slave, start_values: Iterable[tuple[FmuVariable, Any]]) -> None:
-    """Set an instance's start values in initialisation mode (Real, Integer, String variables).
-
-    The benchmark's own setter table (its FMUs have no Boolean or Enumeration start values);
-    the one place to swap for the package's start-value function.
-    """
-    setters = {"Real": fmu.setReal, "Integer": fmu.setInteger, "String": fmu.setString}
-    for var, value in start_values:
-        setters[var.type]([var.vr], [value])
 
 
 def _open_slots(plan: RunPlan, values: np.ndarray) -> list[_Slot]:
@@ -54,7 +41,7 @@ def _initialise(slots: list[_Slot], plan: RunPlan, values: np.ndarray) -> None:
         fmu = slot.loaded.fmu
         fmu.setupExperiment(startTime=e.start, stopTime=e.stop)
         fmu.enterInitializationMode()
-        set_start_values(fmu, spec.start_values)
+        set_start_values(spec.start_values, fmpy_setters(fmu))
     for slot in slots:
         slot.read()
     for slot in slots:

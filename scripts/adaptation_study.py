@@ -109,7 +109,7 @@ def closed_loop(variant: Variant, coupling: str, stop: float, vx: float) -> Run:
         try:
             out = law.compute(t, q, dq, ref.q, ref.dq, ref.ddq)
         except PrescribedPerformanceError as exc:
-            left_at = exc.t
+            left_at = exc.time
             break
         law.advance(H)
         ratio = float(np.max(np.abs(out.e) / out.extras["psi"]))
@@ -166,6 +166,8 @@ def figure(runs: list[Run], coupling: str, path: Path) -> None:
     top.set_ylabel("max_j phi_j")
     top.set_yscale("log")
     bottom.set_ylabel("max_j |e_j| / psi_j")
+    bottom.set_yscale("log")
+    bottom.set_ylim(1e-4, 2.0)
     bottom.axhline(1.0, color="k", lw=0.8, ls="--")
     bottom.set_xlabel("t, s")
     top.legend(fontsize=8)

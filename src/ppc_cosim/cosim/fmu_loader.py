@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import itertools
+import os
 import shutil
 import stat
 import sys
@@ -23,6 +24,7 @@ from typing import TextIO
 from xml.etree import ElementTree
 
 from ..errors import FMUFileError
+from ..fmi import STDERR_SWITCH
 from .build import ENTRY_MARKER, GUID_RESOURCE
 
 __all__ = [
@@ -221,6 +223,7 @@ class LoadedFMU:
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             raise FMUFileError(f"{info.path}: cannot load the FMU's binary: {exc}") from None
         self._instantiated = False
+        os.environ[STDERR_SWITCH] = "0"  # this host shows every logged message (echo and outcome)
         try:
             self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         except Exception:

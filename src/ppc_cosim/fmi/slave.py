@@ -7,10 +7,18 @@ process. So a failure (a bad start value at initialisation, a NaN input, a
 prescribed-performance violation) is logged as one line with fmi2Error
 status and doStep returns fmi2Discard; every later doStep is refused with the
 same message, and the instance can still be terminated and freed.
+
+pythonfmu drops every log message when the host instantiated with
+loggingOn = false, and some hosts ignore fmi2Discard: so a failure is also
+written as one line to stderr, unless the environment variable
+``PPC_COSIM_FMU_STDERR`` is ``0`` (ppc-cosim's own engines set it: they
+show every logged message themselves).
 """
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
@@ -21,6 +29,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import ScalarVariable
 
 from ..errors import PpcCosimError
+from . import STDERR_SWITCH
 from .model_description import complete_model_description
 
 __all__ = ["VectorSlave", "ROBOT_RESOURCE"]
@@ -266,4 +275,7 @@ class VectorSlave(Fmi2Slave):
             self.failure = str(exc)
         else:
             self.failure = f"internal error {type(exc).__name__}: {exc}"
-        self.error(f"{self.instance_name}: {self.failure}")
+        line = f"{self.instance_name}: {self.failure}"
+        self.error(line)
+        if os.environ.get(STDERR_SWITCH, "1") != "0":
+            print(f"[{self.modelName}] error: {line}", file=sys.stderr, flush=True)
