@@ -22,7 +22,6 @@ docs/controllers.md). Writes a table to stdout and docs/figures/adaptation_*.png
 from __future__ import annotations
 
 import argparse
-import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -141,7 +140,8 @@ def closed_loop(variant: Variant, coupling: str, stop: float, vx: float) -> Run:
 def table(runs: list[Run]) -> str:
     """Markdown table of the runs."""
     lines = [
-        "| adaptation | coupling | envelope | worst max_j abs(e_j)/psi_j | phi at the end | RMS e after 6 s, rad |",
+        "| adaptation | coupling | envelope | worst max_j abs(e_j)/psi_j | phi at the end"
+        " | RMS e after 6 s, rad |",
         "|:--|:--|:--|--:|--:|:--|",
     ]
     for r in runs:
@@ -183,9 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--stop", type=float, default=120.0, help="simulated time of each run, s")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"), help="folder of the figures")
     args = parser.parse_args(argv)
-    runs = [
-        closed_loop(v, coupling, args.stop, vx=0.0) for coupling in ("gauss-seidel", "jacobi") for v in VARIANTS
-    ]
+    couplings = ("gauss-seidel", "jacobi")
+    runs = [closed_loop(v, coupling, args.stop, vx=0.0) for coupling in couplings for v in VARIANTS]
     print(f"vx = 0, {args.stop:g} s, h = 1 ms, explicit Euler plant")
     print(table(runs))
     paper_path = [closed_loop(v, "jacobi", 60.0, vx=-0.01) for v in VARIANTS]
