@@ -14,7 +14,7 @@ Per joint (vectorised), with t counted from the first sample:
     u_r = a1 sig(S)^(1/2) + a2 S + int (a3 sgn(S) + a4 S) dt
     a1 = a10 sqrt(phi), a2 = a20 phi, a3 = a30 phi, a4 = a40 phi^2      (eq. 7)
     dphi/dt = eps_phi if |S| >= delta_w else 0                          (eq. 6, one phi per joint)
-    phi <= phi_max (not in the paper; the default 1e6 never binds)
+    phi <= phi_max (not in the paper: a projection, default 20; phi_max = 1e6 is the paper's law)
 
 with A = -M^^-1 (C^ dq + G^). The torque is evaluated as the nominal inverse
 dynamics of the commanded acceleration
@@ -93,10 +93,11 @@ class PpcStsmcParameters:
     phi0: float = parameter(1.0, "1", "Initial adaptive gain phi(0) (eq. 6), > 0")
     delta_w: float = parameter(0.001, "1/s", "Adaptation dead zone: phi grows while |S| >= delta_w, > 0")
     phi_max: float = parameter(
-        1.0e6,
+        20.0,
         "1",
-        "Upper bound of phi, >= phi0 (not in the paper; the default never binds: phi grows at most"
-        " eps_phi per second; see docs/controllers.md for when a bound such as 20 is needed)",
+        "Upper bound of phi, >= phi0 (not in the paper: without it phi grows for ever at 1 ms"
+        " sampling and the loop loses the envelope; 1e6 never binds and is the paper's law;"
+        " docs/controllers.md)",
     )
 
     def __post_init__(self) -> None:
