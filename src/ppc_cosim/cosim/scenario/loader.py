@@ -1,0 +1,290 @@
+"""Reading a scenario file: :func:`load_scenario` and the readers of its tables.
+
+Checks the structure only (known keys, types, instance names, the
+experiment grid); no FMU is opened. The ``[sweep]`` table has its own
+reader (:mod:`.sweep_table`).
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ...errors import ScenarioError
+from .file_reader import FileReader, describe
+from .model import (
+    ALGORITHMS,
+    ConnectionSpec,
+    Experiment,
+    InstanceSpec,
+    MetricsSpec,
+    Scenario,
+    experiment_grid,
+    varied_instance,
+)
+from .sweep_table import read_sweep
+
+__all__ = ["load_scenario"]
+
+TOP_KEYS = (
+    "name",
+    "description",
+    "experiment",
+    "master",
+    "instances",
+    "connections",
+    "record",
+    "metrics",
+    "sweep",
+)
+EXPERIMENT_KEYS = ("start", "stop", "step")
+MASTER_KEYS = ("algorithm", "order")
+INSTANCE_KEYS = ("fmu", "start")
+CONNECTION_KEYS = ("from", "to")
+METRICS_KEYS = (
+    "plant",
+    "reference",
+    "controller",
+    "window",
+    "transient",
+    "convergence_threshold",
+    "psi0",
+    "psi_inf",
+    "mu",
+    "dl",
+    "du",
+)
+METRICS_ROLES = ("plant", "reference", "controller")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and structurally validate a scenario file (no FMU is opened)."""
+    path = Path(path)
+    f = FileReader(path)
+    data = _read_toml(path)
+    f.keys(data, TOP_KEYS, "")
+    name = f.string(data.get("name", path.stem), "name")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise f.error("description", f"is {describe(description)}", "a string")
+    experiment = _experiment(f, data)
+    if "instances" not in data:
+        raise f.error("instances", "missing", "an [instances.NAME] table per FMU instance")
+    instances = _instances(f, f.table(data["instances"], "instances"), path.resolve().parent)
+    names = [i.name for i in instances]
+    algorithm, order = _master(f, data.get("master", {}), names)
+    connections = _connections(f, data.get("connections", []), names)
+    record = _record(f, data.get("record", {}), names)
+    metrics = _metrics(f, data.get("metrics", {}), names)
+    sweep = read_sweep(f, data["sweep"], names, _run_names(name, instances)) if "sweep" in data else None
+    return Scenario(
+        path=path,
+        name=name,
+        description=description,
+        experiment=experiment,
+        algorithm=algorithm,
+        order=order,
+        instances=instances,
+        connections=connections,
+        record=record,
+        metrics=metrics,
+        sweep=sweep,
+    )
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    """The file's TOML document (ScenarioError if it is missing, unreadable or not TOML)."""
+    try:
+        with path.open("rb") as stream:
+            return tomllib.load(stream)
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the file: {exc.strerror}") from None
+
+
+def _experiment(f: FileReader, data: dict[str, Any]) -> Experiment:
+    """The ``[experiment]`` table: start (default 0 s), stop and step (s)."""
+    if "experiment" not in data:
+        raise f.error("experiment", "missing", "an [experiment] table with stop and step")
+    exp = f.table(data["experiment"], "experiment")
+    f.keys(exp, EXPERIMENT_KEYS, "experiment.")
+    for required in ("stop", "step"):
+        if required not in exp:
+            raise f.error(f"experiment.{required}", "missing", "a number of seconds")
+    return experiment_grid(
+        f.number(exp.get("start", 0.0), "experiment.start"),
+        f.number(exp["stop"], "experiment.stop"),
+        f.number(exp["step"], "experiment.step"),
+        f"{f.path}: experiment",
+    )
+
+
+def _run_names(name: str, instances: tuple[InstanceSpec, ...]) -> list[str]:
+    """The run names Scenario.runs() will give (before the Scenario exists)."""
+    varied = varied_instance(instances)
+    return [name] if varied is None else [fmu.stem for fmu in varied.fmus]
+
+
+# --- [instances] ----------------------------------------------------------------------
+def _instances(f: FileReader, table: dict, base: Path) -> tuple[InstanceSpec, ...]:
+    """The ``[instances.NAME]`` tables, FMU paths relative to ``base``; one instance may list FMUs."""
+    if not table:
+        raise f.error("instances", "is empty", "at least one [instances.NAME] table")
+    result = []
+    varied = None
+    for name, spec in table.items():
+        key = f"instances.{name}"
+        if not _NAME.match(name):
+            raise f.error(key, f"instance name {name!r} is not an identifier", "letters, digits, _")
+        spec = f.table(spec, key)
+        f.keys(spec, INSTANCE_KEYS, f"{key}.")
+        fmus = _fmu_files(f, spec, key, base)
+        if len(fmus) > 1:
+            _check_fmu_list(f, key, fmus, varied)
+            varied = name
+        result.append(InstanceSpec(name=name, fmus=fmus, start=_start_table(f, spec, key)))
+    return tuple(result)
+
+
+def _fmu_files(f: FileReader, spec: dict, key: str, base: Path) -> tuple[Path, ...]:
+    """The instance's ``fmu``: one file or a list of them, resolved against ``base``."""
+    if "fmu" not in spec:
+        raise f.error(f"{key}.fmu", "missing", "an FMU file (or a list of them, one run each)")
+    raw = spec["fmu"]
+    files = (f.string(raw, f"{key}.fmu"),) if isinstance(raw, str) else f.strings(raw, f"{key}.fmu")
+    return tuple((base / file).resolve() for file in files)
+
+
+def _check_fmu_list(f: FileReader, key: str, fmus: tuple[Path, ...], varied: str | None) -> None:
+    """A list of FMUs: on no other instance (``varied``), with distinct stems (they name the runs)."""
+    if varied is not None:
+        raise f.error(
+            f"{key}.fmu",
+            f"a second list of FMUs (instances.{varied}.fmu is one already)",
+            "a list of FMUs on one instance only (one run per FMU)",
+        )
+    stems = [p.stem for p in fmus]
+    dup = next((s for s in stems if stems.count(s) > 1), None)
+    if dup:
+        raise f.error(f"{key}.fmu", f"two FMUs named {dup}", "distinct file names (they name the runs)")
+
+
+def _start_table(f: FileReader, spec: dict, key: str) -> tuple[tuple[str, Any], ...]:
+    """The instance's ``start`` table as (variable, value) in file order, a list as a tuple."""
+    start = f.table(spec.get("start", {}), f"{key}.start")
+    for var, value in start.items():
+        _check_start_value(f, f"{key}.start.{var}", value)
+    return tuple((var, tuple(v) if isinstance(v, list) else v) for var, v in start.items())
+
+
+def _check_start_value(f: FileReader, key: str, value: Any) -> None:
+    """A start value: a number, boolean or string, or a non-empty list of them."""
+    items = value if isinstance(value, list) else [value]
+    if not items:
+        raise f.error(key, "is an empty list", "a value or a list of values")
+    for item in items:
+        if isinstance(item, dict | list) or not isinstance(item, bool | int | float | str):
+            raise f.error(key, f"holds {describe(item)}", "a number, boolean, string or a list of them")
+
+
+# --- [master], [[connections]], [record] ----------------------------------------------
+def _master(f: FileReader, value: Any, names: list[str]) -> tuple[str, tuple[str, ...]]:
+    """(algorithm, order): ``master = "NAME"`` or a table; the order defaults to the file's."""
+    if isinstance(value, str):
+        value = {"algorithm": value}
+        where = "master"
+    else:
+        value = f.table(value, "master")
+        where = "master.algorithm"
+    f.keys(value, MASTER_KEYS, "master.")
+    algorithm = f.choice(value.get("algorithm", ALGORITHMS[0]), where, ALGORITHMS)
+    if "order" not in value:
+        return algorithm, tuple(names)
+    order = f.strings(value["order"], "master.order")
+    for i, name in enumerate(order):
+        f.instance(name, f"master.order[{i}]", names)
+        if order.count(name) > 1:
+            raise f.error("master.order", f"instance {name!r} appears twice", "each instance once")
+    missing = [n for n in names if n not in order]
+    if missing:
+        raise f.error("master.order", f"lacks {', '.join(missing)}", "every instance exactly once")
+    return algorithm, order
+
+
+def _connections(f: FileReader, value: Any, names: list[str]) -> tuple[ConnectionSpec, ...]:
+    """The ``[[connections]]`` tables, each ``from`` and ``to`` an ``'instance.variable'``."""
+    if not isinstance(value, list):
+        raise f.error("connections", f"is {describe(value)}", "[[connections]] tables with from and to")
+    result = []
+    for i, item in enumerate(value):
+        key = f"connections[{i}]"
+        item = f.table(item, key)
+        f.keys(item, CONNECTION_KEYS, f"{key}.")
+        for side in CONNECTION_KEYS:
+            if side not in item:
+                raise f.error(f"{key}.{side}", "missing", "'instance.variable'")
+            f.target(f.string(item[side], f"{key}.{side}"), f"{key}.{side}", names)
+        result.append(ConnectionSpec(source=item["from"], target=item["to"], key=key))
+    return tuple(result)
+
+
+def _record(f: FileReader, value: Any, names: list[str]) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """The ``[record]`` table: (instance, variables to record) in file order."""
+    value = f.table(value, "record")
+    result = []
+    for instance, variables in value.items():
+        if instance not in names:
+            raise f.error(f"record.{instance}", "unknown instance", f"one of {', '.join(names)}")
+        result.append((instance, f.strings(variables, f"record.{instance}", allow_empty=True)))
+    return tuple(result)
+
+
+# --- [metrics] ------------------------------------------------------------------------
+def _metrics(f: FileReader, value: Any, names: list[str]) -> MetricsSpec:
+    """The ``[metrics]`` table: the roles, then the settings that differ from the defaults."""
+    value = f.table(value, "metrics")
+    f.keys(value, METRICS_KEYS, "metrics.")
+    return replace(MetricsSpec(**_metric_roles(f, value, names)), **_metric_settings(f, value))
+
+
+def _metric_roles(f: FileReader, value: dict, names: list[str]) -> dict[str, str | None]:
+    """The instance of each role; by default the instance named like the role, if any."""
+    roles = {}
+    for role in METRICS_ROLES:
+        if role in value:
+            roles[role] = f.instance(f.string(value[role], f"metrics.{role}"), f"metrics.{role}", names)
+        else:
+            roles[role] = role if role in names else None
+    return roles
+
+
+def _metric_settings(f: FileReader, value: dict) -> dict[str, Any]:
+    """The given settings; a window also sets the transient to its start."""
+    options: dict[str, Any] = {}
+    if "window" in value:
+        window = f.numbers(value["window"], "metrics.window", size=2)
+        if window[1] <= window[0]:
+            raise f.error(
+                "metrics.window", f"[{window[0]:g}, {window[1]:g}] is empty", "[start, stop], start < stop"
+            )
+        options["window"] = window
+        options["transient"] = window[0]
+    for key in ("transient", "mu", "dl", "du"):
+        if key in value:
+            options[key] = f.number(value[key], f"metrics.{key}")
+    for key in ("convergence_threshold", "psi_inf"):
+        if key in value:
+            raw = value[key]
+            options[key] = (
+                f.numbers(raw, f"metrics.{key}") if isinstance(raw, list) else f.number(raw, f"metrics.{key}")
+            )
+    if "psi0" in value:
+        options["psi0"] = f.numbers(value["psi0"], "metrics.psi0")
+    return options
