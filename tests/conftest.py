@@ -337,7 +337,8 @@ def paper_scenario(
     """scenarios/paper.toml with the FMUs in ``fmus`` and what is given replaced, as TOML text.
 
     ``controllers``: one name (``fmu`` is then a single file: one run named after the scenario) or a
-    list (one run per controller). ``plant_start`` replaces the plant's start table.
+    list (one run per controller). The file's ``run_start`` values (the paper's law for PPC_STSMC)
+    stay with their runs; ``plant_start`` / ``controller_start`` replace the start tables.
     """
     data = tomllib.loads(PAPER_TOML.read_text(encoding="utf-8"))
     instances = data["instances"]
@@ -346,6 +347,13 @@ def paper_scenario(
             instance["fmu"] = str(fmus / Path(instance["fmu"]).name)
     files = [str(fmus / f"{c}.fmu") for c in ([controllers] if isinstance(controllers, str) else controllers)]
     instances["controller"]["fmu"] = files[0] if isinstance(controllers, str) else files
+    run_start = instances["controller"].pop("run_start", {})
+    if isinstance(controllers, str):  # one run: its run_start values become the instance's start
+        instances["controller"]["start"] = instances["controller"].get("start", {}) | run_start.get(
+            controllers, {}
+        )
+    elif kept := {run: values for run, values in run_start.items() if run in controllers}:
+        instances["controller"]["run_start"] = kept
     changes = {"name": name, "record": record}
     data |= {key: value for key, value in changes.items() if value is not None}
     experiment = {"stop": stop, "step": step}

@@ -15,7 +15,10 @@ from ppc_cosim.cosim.toml_writer import dumps
 
 
 def _long_run(tmp_path, paper_scenario_text, fmu_dir, algorithm, stop, vx=None, controller_start=None):
-    """One PPC_STSMC run of the paper loop (explicit Euler plant, h = 1 ms) for ``stop`` seconds."""
+    """One PPC_STSMC run of the paper loop (explicit Euler plant, h = 1 ms) for ``stop`` seconds.
+
+    ``controller_start`` None: the FMU's defaults (the paper scenario's phi_max = 1e6 dropped).
+    """
     text = paper_scenario_text(
         fmu_dir,
         "PPC_STSMC",
@@ -23,7 +26,7 @@ def _long_run(tmp_path, paper_scenario_text, fmu_dir, algorithm, stop, vx=None, 
         stop=stop,
         algorithm=algorithm,
         window=[6.0, stop],
-        controller_start=controller_start,
+        controller_start={} if controller_start is None else controller_start,
     )
     data = tomllib.loads(text)
     if vx is not None:

@@ -273,7 +273,7 @@ BASELINE_GAINS = {"switching_gain": (4.0, 2.5, 8.5), "linear_gain": (0.0, 0.0, 0
 DEFAULTS = {
     "PPC_STSMC": {"psi0": (0.34, 0.15, 0.30), "psi_inf": (0.001, 0.001, 0.001), "mu": 1.5, "dl": 1.0}
     | {"du": 1.0, "rho1": 50.0, "rho0": 10.0, "eps_phi": 3.0, "a10": 2.0, "a20": 6.0, "a30": 10.0}
-    | {"a40": 100.0, "phi0": 1.0, "delta_w": 0.001, "phi_max": 1e6},
+    | {"a40": 100.0, "phi0": 1.0, "delta_w": 0.001, "phi_max": 20.0},
     "SMC": {"c01": 5.0} | BASELINE_GAINS,
     "TSMC": {"c11": 3.0, "kappa11": 0.7, "error_guard": 1e-6} | BASELINE_GAINS,
     "FTSMC": {"c21": 5.0, "c22": 3.0, "kappa22": 0.7, "error_guard": 1e-6} | BASELINE_GAINS,

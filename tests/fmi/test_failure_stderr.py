@@ -1,5 +1,6 @@
 """A failing FMU says why on stderr, since pythonfmu drops its log when the host's loggingOn is false."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -37,8 +38,9 @@ HOST = textwrap.dedent(
 
 
 def _host(fmu, switch):
+    env = {k: v for k, v in os.environ.items() if k != "PPC_COSIM_FMU_STDERR"}  # ppc-cosim's loader sets it
     return subprocess.run(
-        [sys.executable, "-c", HOST, str(fmu), switch], capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", HOST, str(fmu), switch], capture_output=True, text=True, timeout=120, env=env
     )
 
 

@@ -71,13 +71,13 @@ def run(data: dict, folder: Path) -> dict[str, list[float]]:
 
 
 def loop_scenario(fmus: Path, controller: str) -> dict:
-    """scenarios/paper.toml with one controller, the plant's default start values, 0.2 s + one step."""
+    """scenarios/paper.toml with one controller, every FMU's default start values, 0.2 s + one step."""
     data = tomllib.loads(PAPER_TOML.read_text(encoding="utf-8"))
     data["name"] = controller
     data["experiment"]["stop"] = (STEPS + 1) * STEP  # the plant's input at t_200 is the torque of t_200
     data["instances"]["plant"] = {"fmu": str(fmus / "Manipulator.fmu")}
     data["instances"]["reference"]["fmu"] = str(fmus / "Reference.fmu")
-    data["instances"]["controller"]["fmu"] = str(fmus / f"{controller}.fmu")
+    data["instances"]["controller"] = {"fmu": str(fmus / f"{controller}.fmu")}
     data["record"] = {"plant": ["q", "dq", "ee", "tau"]}
     return data
 

@@ -42,7 +42,7 @@ TOP_KEYS = (
 )
 EXPERIMENT_KEYS = ("start", "stop", "step")
 MASTER_KEYS = ("algorithm", "order")
-INSTANCE_KEYS = ("fmu", "start")
+INSTANCE_KEYS = ("fmu", "start", "run_start")
 CONNECTION_KEYS = ("from", "to")
 METRICS_KEYS = (
     "plant",
@@ -149,7 +149,28 @@ def _instances(f: FileReader, table: dict, base: Path) -> tuple[InstanceSpec, ..
         if len(fmus) > 1:
             _check_fmu_list(f, key, fmus, varied)
             varied = name
-        result.append(InstanceSpec(name=name, fmus=fmus, start=_start_table(f, spec, key)))
+        start = _start_table(f, spec.get("start", {}), f"{key}.start")
+        run_start = _run_start_table(f, spec, key, fmus)
+        result.append(InstanceSpec(name=name, fmus=fmus, start=start, run_start=run_start))
+    return tuple(result)
+
+
+def _run_start_table(
+    f: FileReader, spec: dict, key: str, fmus: tuple[Path, ...]
+) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
+    """``run_start.RUN``: start values of one run of an instance with a list of FMUs."""
+    if "run_start" not in spec:
+        return ()
+    runs = [p.stem for p in fmus]
+    table = f.table(spec["run_start"], f"{key}.run_start")
+    if len(fmus) < 2:
+        raise f.error(f"{key}.run_start", "is given for a single FMU", "run_start only with a list of FMUs")
+    result = []
+    for run, values in table.items():
+        if run not in runs:
+            expected = f"one of the runs {', '.join(runs)} (the FMU file names)"
+            raise f.error(f"{key}.run_start.{run}", f"names no run ({run!r})", expected)
+        result.append((run, _start_table(f, values, f"{key}.run_start.{run}")))
     return tuple(result)
 
 
@@ -176,11 +197,11 @@ def _check_fmu_list(f: FileReader, key: str, fmus: tuple[Path, ...], varied: str
         raise f.error(f"{key}.fmu", f"two FMUs named {dup}", "distinct file names (they name the runs)")
 
 
-def _start_table(f: FileReader, spec: dict, key: str) -> tuple[tuple[str, Any], ...]:
-    """The instance's ``start`` table as (variable, value) in file order, a list as a tuple."""
-    start = f.table(spec.get("start", {}), f"{key}.start")
+def _start_table(f: FileReader, value: Any, key: str) -> tuple[tuple[str, Any], ...]:
+    """A start table (``key``) as (variable, value) in file order, a list as a tuple."""
+    start = f.table(value, key)
     for var, value in start.items():
-        _check_start_value(f, f"{key}.start.{var}", value)
+        _check_start_value(f, f"{key}.{var}", value)
     return tuple((var, tuple(v) if isinstance(v, list) else v) for var, v in start.items())
 
 

@@ -71,11 +71,26 @@ def experiment_grid(start: float, stop: float, step: float, where: str) -> Exper
 
 @dataclass(frozen=True)
 class InstanceSpec:
-    """One FMU instance: its name, its FMU file(s) and its start values (in file order)."""
+    """One FMU instance: its name, its FMU file(s) and its start values (in file order).
+
+    ``run_start``: (run name, start values) for an instance with a list of FMUs: the values a run
+    sets on top of ``start`` (a variable named in both takes the run's value).
+    """
 
     name: str
     fmus: tuple[Path, ...]
     start: tuple[tuple[str, Any], ...] = ()
+    run_start: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
+
+    def start_of_run(self, run: str) -> tuple[tuple[str, str, Any], ...]:
+        """(scenario key, variable, value) of the run's start values: ``start`` less what the run sets."""
+        own = dict(self.run_start).get(run, ())
+        overridden = {name for name, _ in own}
+        base = f"instances.{self.name}"
+        return tuple(
+            [(f"{base}.start.{n}", n, v) for n, v in self.start if n not in overridden]
+            + [(f"{base}.run_start.{run}.{n}", n, v) for n, v in own]
+        )
 
 
 def varied_instance(instances: tuple[InstanceSpec, ...]) -> InstanceSpec | None:

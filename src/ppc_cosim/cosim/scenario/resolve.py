@@ -48,7 +48,7 @@ def _resolve_run(
     """The run ``name``, its instances played by the FMU ``files[instance]``."""
     infos = _read_descriptions(f, scenario, files, descriptions)
     links, targets = _links(f, scenario, infos)
-    starts = _all_start_values(f, scenario, infos, targets)
+    starts = _all_start_values(f, scenario, name, infos, targets)
     recorded = _recorded(f, scenario, infos)
     plans, offsets = _instance_plans(scenario, infos, starts, links, recorded)
     index = {spec.name: i for i, spec in enumerate(scenario.instances)}
@@ -150,10 +150,14 @@ def _check_link(f: FileReader, key: str, link: _Link) -> None:
 
 # --- start values ---------------------------------------------------------------------
 def _all_start_values(
-    f: FileReader, scenario: Scenario, infos: dict[str, FmuInfo], targets: dict[tuple[str, str], str]
+    f: FileReader,
+    scenario: Scenario,
+    run: str,
+    infos: dict[str, FmuInfo],
+    targets: dict[tuple[str, str], str],
 ) -> dict[str, _StartValues]:
-    """{instance: its start values}; none may be for a connected input."""
-    starts = {spec.name: _start_values(f, spec, infos[spec.name]) for spec in scenario.instances}
+    """{instance: its start values in the run ``run``}; none may be for a connected input."""
+    starts = {spec.name: _start_values(f, spec, run, infos[spec.name]) for spec in scenario.instances}
     for spec in scenario.instances:
         for var, _ in starts[spec.name]:
             if (spec.name, var.name) in targets:
@@ -165,12 +169,11 @@ def _all_start_values(
     return starts
 
 
-def _start_values(f: FileReader, spec: InstanceSpec, info: FmuInfo) -> _StartValues:
+def _start_values(f: FileReader, spec: InstanceSpec, run: str, info: FmuInfo) -> _StartValues:
     """The instance's start values as (scalar variable, value), a vector's expanded, each set once."""
     result: _StartValues = []
     seen: dict[str, str] = {}
-    for name, value in spec.start:
-        key = f"instances.{spec.name}.start.{name}"
+    for key, name, value in spec.start_of_run(run):
         scalars = expand(f, info, name, key, spec.name)
         for var, item in zip(scalars, per_element(f, key, value, len(scalars), name), strict=True):
             check_takes_start(f, key, spec.name, var)
