@@ -50,3 +50,21 @@ def test_a_scenario_without_the_controller_instance_is_a_one_line_error(tmp_path
         ScenarioError, match=r"varies the controller instance 'controller'; .* instances plant as"
     ):
         study_cases(load_scenario(path))
+
+
+def test_a_study_case_keeps_the_runs_start_values_from_the_scenario():
+    """PPC_STSMC's case of paper.toml runs the paper's law (run_start phi_max = 1e6); an extra replaces it."""
+    from pathlib import Path
+
+    from ppc_cosim.cosim.jacobi_study import _case_scenario, study_cases
+    from ppc_cosim.cosim.scenario import load_scenario
+
+    scenario = load_scenario(Path(__file__).resolve().parents[2] / "scenarios" / "paper.toml")
+    cases = study_cases(scenario, [1e-3], [("PPC_STSMC", (("phi_max", 20.0),))], gauss_seidel=False)
+    starts = {
+        (case.controller, case.start): _case_scenario(scenario, case).instance("controller").start
+        for case in cases
+    }
+    assert starts[("PPC_STSMC", ())] == (("phi_max", 1.0e6),)
+    assert starts[("PPC_STSMC", (("phi_max", 20.0),))] == (("phi_max", 20.0),)
+    assert starts[("SMC", ())] == ()

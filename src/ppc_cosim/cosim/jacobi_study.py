@@ -33,7 +33,7 @@ from .engines import engine_named
 from .outcome import Failure
 from .results import envelope_margins, run_metrics
 from .runner import execute
-from .scenario import Experiment, Scenario, plan_runs
+from .scenario import Experiment, InstanceSpec, Scenario, plan_runs
 
 __all__ = ["StudyCase", "StudyRow", "study_cases", "run_case", "run_study", "format_table", "kept_steps"]
 
@@ -108,15 +108,19 @@ def study_cases(
     return cases
 
 
+def _played_by(controller: InstanceSpec, case: StudyCase) -> InstanceSpec:
+    """The controller instance played by the case's FMU: its run's start values, the case's replacing them."""
+    alone = controller.for_run(case.fmu)
+    replaced = {name for name, _ in case.start}
+    return replace(alone, start=tuple((n, v) for n, v in alone.start if n not in replaced) + case.start)
+
+
 def _case_scenario(scenario: Scenario, case: StudyCase) -> Scenario:
     e = scenario.experiment
     steps = round((e.stop - e.start) / case.step)
     experiment = Experiment(start=e.start, stop=e.start + steps * case.step, step=case.step, steps=steps)
     role = scenario.metrics.controller or "controller"
-    instances = tuple(
-        replace(i, fmus=(case.fmu,), start=i.start + case.start) if i.name == role else i
-        for i in scenario.instances
-    )
+    instances = tuple(_played_by(i, case) if i.name == role else i for i in scenario.instances)
     names = {i.name for i in scenario.instances}
     record = tuple((inst, vars_) for inst, vars_ in _RECORD if inst in names)
     return replace(

@@ -82,6 +82,13 @@ class InstanceSpec:
     start: tuple[tuple[str, Any], ...] = ()
     run_start: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
 
+    def for_run(self, fmu: Path) -> InstanceSpec:
+        """This instance played by ``fmu`` alone: its run's ``run_start`` values folded into ``start``."""
+        own = dict(self.run_start).get(fmu.stem, ())
+        overridden = {name for name, _ in own}
+        start = tuple((n, v) for n, v in self.start if n not in overridden) + tuple(own)
+        return InstanceSpec(name=self.name, fmus=(fmu,), start=start)
+
     def start_of_run(self, run: str) -> tuple[tuple[str, str, Any], ...]:
         """(scenario key, variable, value) of the run's start values: ``start`` less what the run sets."""
         own = dict(self.run_start).get(run, ())
