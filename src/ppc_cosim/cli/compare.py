@@ -16,6 +16,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..cosim.compare import FileComparison, ResultFile, Settings
 
 NAME = "compare"
 HELP = "compare result CSVs signal by signal within tolerances, or result folders side by side"
@@ -111,7 +115,7 @@ def _run_csvs(folder: Path) -> dict[str, Path]:
     return {p.stem: p for p in paths if p.name != "summary.csv" and not p.name.endswith(".failed.csv")}
 
 
-def _settings(args: argparse.Namespace):
+def _settings(args: argparse.Namespace) -> Settings:
     from ..cosim.compare import DEFAULT_ATOL, DEFAULT_RTOL, Pattern, Settings, parse_maps, parse_rules
     from ..errors import PpcCosimError
 
@@ -137,7 +141,9 @@ def _some(names: list[str], count: int = 4) -> str:
     return ", ".join(names[:count]) + (", ..." if len(names) > count else "") if names else "no signal"
 
 
-def _compare(reference_path: Path, other_path: Path, settings, cache: dict):
+def _compare(
+    reference_path: Path, other_path: Path, settings: Settings, cache: dict[Path, ResultFile]
+) -> FileComparison:
     from ..cosim.compare import compare_results, read_result
     from ..errors import PpcCosimError
 
@@ -159,7 +165,7 @@ def _compare(reference_path: Path, other_path: Path, settings, cache: dict):
     return comparison
 
 
-def _report(comparisons: list, args: argparse.Namespace) -> int:
+def _report(comparisons: list[FileComparison], args: argparse.Namespace) -> int:
     from ..cosim.compare import format_comparison, write_table
     from ..cosim.compare.figures import draw_figures
 
@@ -181,7 +187,8 @@ def _run_files(args: argparse.Namespace, paths: list[Path]) -> int:
 
     if len(paths) < 2:
         raise PpcCosimError(f"{paths[0]}: one CSV file; expected two or more (the first is the reference)")
-    settings, cache = _settings(args), {}
+    settings = _settings(args)
+    cache: dict[Path, ResultFile] = {}
     comparisons = [_compare(paths[0], other, settings, cache) for other in paths[1:]]
     return _report(comparisons, args)
 
@@ -201,7 +208,8 @@ def _run_folders(args: argparse.Namespace, folders: list[Path]) -> int:
     print(format_comparison(summaries, metrics))
     if len(folders) < 2:
         return 0
-    settings, cache = _settings(args), {}
+    settings = _settings(args)
+    cache: dict[Path, ResultFile] = {}
     first = _run_csvs(folders[0])
     pairs = [
         (first[name], path)

@@ -14,9 +14,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import ScenarioError
+
+if TYPE_CHECKING:
+    from ..cosim.runner import RunResult
+    from ..cosim.scenario import Scenario
 
 NAME = "paper"
 HELP = "run the paper's comparison (Table 4) with the Euler and the RK4 plant"
@@ -50,7 +56,7 @@ def scenarios_dir() -> Path:
     raise ScenarioError(f"cannot find {' and '.join(SCENARIO_FILES)}: looked in {looked}")
 
 
-def draw_figures(results, out_dir: Path, scenario) -> list[Path]:
+def draw_figures(results: Sequence[RunResult], out_dir: Path, scenario: Scenario) -> list[Path]:
     """Figures of the completed runs among ``results`` into ``out_dir``."""
     from ..cosim.figures import make_figures
     from ..cosim.results import read_run_csv
@@ -80,9 +86,9 @@ def run(args: argparse.Namespace) -> int:
         pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
         owner = [k for k, runs in enumerate(plans) for _ in runs]
         remaining = [len(runs) for runs in plans]
-        finished: dict[int, object] = {}
+        finished: dict[int, RunResult] = {}
 
-        def scenario_done(index: int, result) -> None:
+        def scenario_done(index: int, result: RunResult) -> None:
             """Summary and figures of a scenario as soon as its last run ends (the other runs go on)."""
             finished[index] = result
             k = owner[index]

@@ -17,6 +17,11 @@ still completes and exits 0; it exits 1 only if it could not run
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..cosim.scenario import Scenario
 
 NAME = "sweep"
 HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) on Dask"
@@ -53,8 +58,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from ..cosim.engines import engine_named
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
@@ -95,21 +98,24 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _replot(scenario, out) -> int:
+def _replot(scenario: Scenario, out: Path) -> int:
     """Figures and tables from an existing OUT/sweep.csv."""
     from ..cosim.sweep import format_sweep_tables, make_sweep_figures, read_sweep_csv, sweep_columns
-    from ..errors import PpcCosimError
+    from ..errors import PpcCosimError, ScenarioError
 
+    spec = scenario.sweep
+    if spec is None:  # run() has refused such a scenario already
+        raise ScenarioError(f"{scenario.path}: sweep: missing; expected a [sweep] table to replot")
     rows = read_sweep_csv(out / "sweep.csv")
     header = list(rows[0]) if rows else []
-    expected = sweep_columns(scenario.sweep.labels)
+    expected = sweep_columns(spec.labels)
     if header != expected:
         raise PpcCosimError(
             f"{out / 'sweep.csv'}: its columns are not those of {scenario.path}'s [sweep]; "
-            f"expected {', '.join(expected[: 2 + len(scenario.sweep.labels)])}, ..."
+            f"expected {', '.join(expected[: 2 + len(spec.labels)])}, ..."
         )
-    figures = make_sweep_figures(rows, scenario.sweep, out / "figures", scenario.experiment.stop)
-    print(format_sweep_tables(rows, scenario.sweep))
+    figures = make_sweep_figures(rows, spec, out / "figures", scenario.experiment.stop)
+    print(format_sweep_tables(rows, spec))
     print()
     print(f"{scenario.name}: {len(figures)} figures from {out / 'sweep.csv'} in {out / 'figures'}")
     return 0

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,12 +24,16 @@ from .metrics import prescribed_envelope
 from .results import vector_columns
 from .scenario import MetricsSpec
 
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
 __all__ = ["make_figures"]
 
 _AXES = ("x", "y", "z")
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -36,12 +42,12 @@ def _pyplot():
     return plt
 
 
-def _columns(frame, instance: str | None, variable: str) -> np.ndarray | None:
+def _columns(frame: pd.DataFrame, instance: str | None, variable: str) -> np.ndarray | None:
     cols = vector_columns(frame.columns, instance, variable)
     return frame[cols].to_numpy(dtype=float) if cols else None
 
 
-def make_figures(runs: Mapping[str, object], out_dir: str | Path, spec: MetricsSpec) -> list[Path]:
+def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: MetricsSpec) -> list[Path]:
     """Draw the figures of ``runs`` ({run name: DataFrame of its CSV}) into ``out_dir``; return the files."""
     plt = _pyplot()
     out_dir = Path(out_dir)
@@ -50,7 +56,7 @@ def make_figures(runs: Mapping[str, object], out_dir: str | Path, spec: MetricsS
     if not runs:
         return written
 
-    def save(fig, name: str) -> None:
+    def save(fig: Figure, name: str) -> None:
         path = out_dir / name
         fig.savefig(path, dpi=120)
         plt.close(fig)
@@ -144,8 +150,8 @@ def make_figures(runs: Mapping[str, object], out_dir: str | Path, spec: MetricsS
         save(fig8, "ee_errors.png")
 
     # Fig. 9: torques side by side
-    torques = {name: _columns(frame, spec.controller, "tau") for name, frame in runs.items()}
-    torques = {name: tau for name, tau in torques.items() if tau is not None}
+    found = {name: _columns(frame, spec.controller, "tau") for name, frame in runs.items()}
+    torques = {name: tau for name, tau in found.items() if tau is not None}
     if torques:
         n_tau = next(iter(torques.values())).shape[1]
         fig, axes = plt.subplots(

@@ -20,12 +20,15 @@ import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 from xml.etree import ElementTree
 
 from ..errors import FMUFileError
 from ..fmi import STDERR_SWITCH
 from .build import ENTRY_MARKER, GUID_RESOURCE
+
+if TYPE_CHECKING:
+    from fmpy.fmi2 import fmi2CallbackFunctions
 
 __all__ = [
     "STATUS_LABELS",
@@ -238,8 +241,8 @@ class LoadedFMU:
         _compensate_pythonfmu_decref(self._unzip_dir)
 
     @property
-    def component(self):
-        """The fmi2Component pointer (for raw calls)."""
+    def component(self) -> int:
+        """The fmi2Component pointer, as an address (for raw calls)."""
         return self.fmu.component
 
     def _on_message(self, status: int, category: str, message: str) -> None:
@@ -329,7 +332,9 @@ _NEXT_ID = itertools.count(1)
 _LOGGER = None
 
 
-def _dispatch(env, instance, status, category, message) -> None:
+def _dispatch(
+    env: int | None, instance: bytes | None, status: int, category: bytes | None, message: bytes | None
+) -> None:
     """The one logger callback: routes a message to its LoadedFMU by componentEnvironment.
 
     fmpy's native logger proxy (which formats the printf-style message) keeps
@@ -374,7 +379,7 @@ def pin_logger() -> None:
         pass
 
 
-def _make_callbacks(sink: LoadedFMU):
+def _make_callbacks(sink: LoadedFMU) -> tuple[int, fmi2CallbackFunctions]:
     """fmi2CallbackFunctions for one instance: the shared logger, and a componentEnvironment naming it."""
     from fmpy import calloc, free
     from fmpy.fmi2 import (

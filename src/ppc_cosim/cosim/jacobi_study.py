@@ -21,7 +21,7 @@ measured table.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -145,7 +145,7 @@ def run_case(scenario: Scenario, case: StudyCase, engine: str = "fmpy") -> Study
     if failure is not None and failure.time is not None:  # the failing call's t (doStep(t_k): the last row's)
         end_time = failure.time
     metrics = run_metrics(table, plan.metrics) if outcome.ok else {}
-    rms = tuple(float(metrics.get(k, math.nan)) for k in ("rms_x", "rms_y", "rms_z"))
+    rms_x, rms_y, rms_z = (float(metrics.get(k, math.nan)) for k in ("rms_x", "rms_y", "rms_z"))
     return StudyRow(
         case=case,
         status=outcome.status,
@@ -155,18 +155,22 @@ def run_case(scenario: Scenario, case: StudyCase, engine: str = "fmpy") -> Study
         kept=outcome.ok and not outside.size,
         first_exit=float(time[outside[0]]) if outside.size else math.nan,
         worst_margin=float(margin.min()) if margin.size else math.nan,
-        rms=rms,  # type: ignore[arg-type]
+        rms=(rms_x, rms_y, rms_z),
         wall_time=outcome.wall_time,
         failure=failure,
     )
 
 
-def _run_case_args(args) -> StudyRow:
+def _run_case_args(args: tuple[Scenario, StudyCase, str]) -> StudyRow:
     return run_case(*args)
 
 
 def run_study(
-    scenario: Scenario, cases: Sequence[StudyCase], engine: str = "fmpy", jobs: int = 1, progress=None
+    scenario: Scenario,
+    cases: Sequence[StudyCase],
+    engine: str = "fmpy",
+    jobs: int = 1,
+    progress: Callable[[StudyRow], None] | None = None,
 ) -> list[StudyRow]:
     """Run every case (``jobs`` processes at a time), in order; EngineError for an unknown engine."""
     engine_named(engine)

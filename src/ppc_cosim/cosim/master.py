@@ -27,6 +27,7 @@ import signal
 import threading
 import time as _time
 from collections.abc import Iterator
+from types import FrameType
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class _FailureError(Exception):
         detail: str = "",
         t: float | None = None,
         logged: bool = False,
-    ):
+    ) -> None:
         self.slot, self.call, self.status, self.detail, self.t = slot, call, status, detail, t
         self.logged = logged
         super().__init__(call)
@@ -63,7 +64,9 @@ class _FailureError(Exception):
 class _Slot:
     """One instance at run time: its FMU, value references and buffers."""
 
-    def __init__(self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int):
+    def __init__(
+        self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
+    ) -> None:
         spec = plan.instances[plan_index]
         self.loaded = loaded
         self.name = spec.name
@@ -109,7 +112,7 @@ def interrupt_flag() -> Iterator[list[bool]]:
         yield flag
         return
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: FrameType | None) -> None:
         if flag[0]:
             raise KeyboardInterrupt
         flag[0] = True
@@ -249,7 +252,16 @@ class _StepError(Exception):
         super().__init__(k)
 
 
-def _steps(groups, values, record, rec_idx, t0, h, k0, k1) -> None:
+def _steps(
+    groups: list[list[_Slot]],
+    values: np.ndarray,
+    record: np.ndarray,
+    rec_idx: np.ndarray,
+    t0: float,
+    h: float,
+    k0: int,
+    k1: int,
+) -> None:
     """Steps k0..k1-1: group by group, every instance of the group takes its inputs as they stand,
     then all of them step, then all publish. Gauss-Seidel: one group per instance, in the
     scenario's order; Jacobi: one group of every instance (all see the outputs of t_k)."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import PpcCosimError
 
@@ -52,7 +53,7 @@ def rms_error(
     return np.sqrt(np.mean(diff**2, axis=0))
 
 
-def performance_bound(time: np.ndarray, psi0, psi_inf, mu: float) -> np.ndarray:
+def performance_bound(time: np.ndarray, psi0: npt.ArrayLike, psi_inf: npt.ArrayLike, mu: float) -> np.ndarray:
     """Paper eq. 12: psi(t) = (psi0 - psi_inf) exp(-mu t) + psi_inf, shape (N, n), rad."""
     time = np.asarray(time, dtype=float)[:, None]
     psi0 = np.asarray(psi0, dtype=float)[None, :]
@@ -84,7 +85,7 @@ def envelope_violations(
     return count, float(np.min(margin))
 
 
-def convergence_time(time: np.ndarray, error: np.ndarray, threshold) -> float:
+def convergence_time(time: np.ndarray, error: np.ndarray, threshold: npt.ArrayLike) -> float:
     """First time after which every |e_j| stays below threshold_j; NaN if never."""
     time = np.asarray(time, dtype=float)
     inside = np.all(np.abs(np.asarray(error, dtype=float)) < np.asarray(threshold, dtype=float), axis=1)

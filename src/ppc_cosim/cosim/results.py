@@ -15,6 +15,7 @@ import math
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from .metrics import (
     total_variation_rate,
 )
 from .scenario import MetricsSpec
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -105,7 +109,7 @@ class CsvRecorder:
         self.part.unlink(missing_ok=True)
 
 
-def read_run_csv(path: str | Path):
+def read_run_csv(path: str | Path) -> pd.DataFrame:
     """A run CSV as a pandas DataFrame (PpcCosimError if it is not one)."""
     import pandas as pd
 
@@ -295,7 +299,9 @@ def _num(value: object, width: int = 11) -> str:
     return str(value).rjust(width)
 
 
-def format_table4(rows: Sequence[Mapping[str, object]], title: str, paper: Mapping = TABLE4) -> str:
+def format_table4(
+    rows: Sequence[Mapping[str, object]], title: str, paper: Mapping[str, Sequence[float]] = TABLE4
+) -> str:
     """Table 4 (RMS end-effector error over the window, m): the paper's beside the measured, and the ratio."""
     lines = [
         title,
@@ -332,7 +338,7 @@ def format_comparison(summaries: Mapping[str, Sequence[Mapping[str, object]]], m
         for i, metric in enumerate(metrics):
             cells = []
             for label in labels:
-                row = next((r for r in summaries[label] if r["run"] == run), None)
-                cells.append(_num(row.get(metric, math.nan) if row else math.nan, width))
+                found = next((r for r in summaries[label] if r["run"] == run), None)
+                cells.append(_num(found.get(metric, math.nan) if found else math.nan, width))
             lines.append(f"{run if i == 0 else '':<11} {metric:<26} " + " ".join(cells))
     return "\n".join(lines)

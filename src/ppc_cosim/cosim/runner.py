@@ -15,6 +15,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 from ..errors import PpcCosimError
 from .engines import ENGINES, Engine, engine_named
@@ -217,7 +218,7 @@ def missing_fmus(scenarios: list[Scenario]) -> dict[Path, list[str]]:
     return missing
 
 
-def build_missing_fmus(scenarios: list[Scenario], stream=None) -> list[Path]:
+def build_missing_fmus(scenarios: list[Scenario], stream: TextIO | None = None) -> list[Path]:
     """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``)."""
     import sys
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
 
@@ -69,6 +70,17 @@ class SignalComparison:
     trace: Trace | None = field(default=None, repr=False)
 
 
+class _Identity(TypedDict):
+    """The fields of a SignalComparison known before comparing: the names and the tolerance."""
+
+    name: str
+    other: str
+    how: str
+    atol: float
+    rtol: float
+    tube: float
+
+
 @dataclass
 class FileComparison:
     """A compared file against the reference: the matching, the time grids and every signal's result."""
@@ -113,7 +125,7 @@ def _compare_signal(
     t_a, t_b = files[0].time(ref_sig), files[1].time(other_sig)
     atol, rtol = settings.atol.value_for(pair.reference), settings.rtol.value_for(pair.reference)
     tube = grid.default_tube() if settings.tube is None else settings.tube
-    common = dict(name=pair.reference, other=pair.other, how=pair.how, atol=atol, rtol=rtol, tube=tube)
+    common = _Identity(name=pair.reference, other=pair.other, how=pair.how, atol=atol, rtol=rtol, tube=tube)
     if grid.samples == 0:
         return SignalComparison(
             **common, samples=0, max_abs=np.nan, time_of_max=np.nan, max_rel=np.nan,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
 
 from .comparison import FileComparison, SignalComparison
 
@@ -21,7 +22,7 @@ def figure_name(signal: str) -> str:
     return re.sub(r"[^\w.-]+", "_", signal).strip("_") + ".png"
 
 
-def _draw(plt, comparison: FileComparison, signal: SignalComparison, path: Path) -> None:
+def _draw(plt: ModuleType, comparison: FileComparison, signal: SignalComparison, path: Path) -> None:
     trace = signal.trace
     assert trace is not None
     ref, other = comparison.reference.path.name, comparison.other.path.name

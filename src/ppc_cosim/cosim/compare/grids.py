@@ -17,6 +17,7 @@ median step: far above round-off in time, far below any step.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -91,7 +92,9 @@ class Alignment:
         return _interpolate(t_b, y_b, t, "left"), _interpolate(t_b, y_b, t, "right")
 
 
-def _interpolate(t_b: np.ndarray, y_b: np.ndarray, t: np.ndarray, side: str) -> np.ndarray:
+def _interpolate(
+    t_b: np.ndarray, y_b: np.ndarray, t: np.ndarray, side: Literal["left", "right"]
+) -> np.ndarray:
     """Linear interpolation of (t_b, y_b) at ``t``; of repeated times, the first (left) or last (right)."""
     n = t_b.size
     if n == 1:

@@ -19,11 +19,15 @@ import csv
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ...errors import PpcCosimError
 from .names import instance_hint, is_counter_name, is_time_name, normalise
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["Signal", "ResultFile", "read_result"]
 
@@ -154,7 +158,7 @@ def _data_line(path: Path, encoding: str, skip: int, row: int) -> int:
     return skip + row + 1
 
 
-def _read_table(path: Path, encoding: str, head: _Head):
+def _read_table(path: Path, encoding: str, head: _Head) -> pd.DataFrame:
     import pandas as pd
 
     ids = [f"c{i}" for i in range(len(head.header))]
@@ -183,7 +187,7 @@ def _read_table(path: Path, encoding: str, head: _Head):
 class _Columns:
     """Turns the pandas columns of one file into float arrays, or says which cell is wrong."""
 
-    def __init__(self, path: Path, encoding: str, head: _Head, frame) -> None:
+    def __init__(self, path: Path, encoding: str, head: _Head, frame: pd.DataFrame) -> None:
         self.path, self.encoding, self.head, self.frame = path, encoding, head, frame
 
     def header(self, index: int) -> str:
@@ -248,16 +252,16 @@ def _time_vector(columns: _Columns, index: int, members: list[int]) -> tuple[np.
             raise _fail(
                 columns.path, f"line {line}: no time value in column {index + 1} ({columns.header(index)})"
             )
-    time = time[keep]
-    backwards = np.flatnonzero(np.diff(time) < 0)
+    kept: np.ndarray = time[keep]
+    backwards = np.flatnonzero(np.diff(kept) < 0)
     if backwards.size:
         row = int(np.flatnonzero(keep)[backwards[0] + 1])
         raise _fail(
             columns.path,
-            f"line {columns.line_of(row)}: time goes backwards ({time[backwards[0] + 1]!r} after "
-            f"{time[backwards[0]]!r}); expected non-decreasing times",
+            f"line {columns.line_of(row)}: time goes backwards ({kept[backwards[0] + 1]!r} after "
+            f"{kept[backwards[0]]!r}); expected non-decreasing times",
         )
-    return time, keep
+    return kept, keep
 
 
 def read_result(path: str | Path) -> ResultFile:

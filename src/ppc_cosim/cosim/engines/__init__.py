@@ -23,7 +23,7 @@ from ...errors import PpcCosimError
 
 if TYPE_CHECKING:
     from ..outcome import Outcome, ProgressFn, Recorder
-    from ..scenario import RunPlan
+    from ..scenario import RunPlan, Scenario
 
 __all__ = ["ENGINES", "Engine", "EngineError", "LazyEngine", "engine_named"]
 
@@ -52,10 +52,12 @@ class LazyEngine:
             self._module = importlib.import_module(self.module_name)
         return self._module
 
-    def __call__(self, plan, recorder=None, progress=None):
+    def __call__(
+        self, plan: RunPlan, recorder: Recorder | None = None, progress: ProgressFn | None = None
+    ) -> Outcome:
         return getattr(self.load(), self.function)(plan, recorder, progress)
 
-    def check_scenario(self, scenario) -> None:
+    def check_scenario(self, scenario: Scenario) -> None:
         """Raise EngineError if the engine cannot run ``scenario`` (a no-op if the module has no check)."""
         check = getattr(self.load(), "check_scenario", None)
         if check is not None:

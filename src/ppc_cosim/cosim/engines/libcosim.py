@@ -42,16 +42,22 @@ import time as _time
 import zipfile
 from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..build import ENTRY_MARKER
-from ..fmu_loader import hold_stolen_reference
+from ..fmu_loader import FmuVariable, hold_stolen_reference
 from ..master import CHUNK, interrupt_flag
 from ..outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
 from ..scenario import RunPlan, Scenario
 from ..start_values import Setter, StartValueError, set_start_values
 from . import EngineError
+
+if TYPE_CHECKING:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
 
 __all__ = ["check_plan", "check_scenario", "simulate", "NANOSECONDS"]
 
@@ -101,7 +107,7 @@ def check_plan(plan: RunPlan) -> None:
     _check(plan.algorithm, e.start, e.step, f"{plan.scenario}: run {plan.name}")
 
 
-def _import_libcosimpy():
+def _import_libcosimpy() -> ModuleType:
     try:
         from libcosimpy import CosimLogging
     except ImportError as exc:
@@ -153,7 +159,7 @@ def _stdout_to_stderr() -> Iterator[None]:
 class _Samples:
     """Raw access to libcosim's time-series observer (one ctypes function object of our own)."""
 
-    def __init__(self, observer) -> None:
+    def __init__(self, observer: CosimObserver) -> None:
         from libcosimpy._internal import libcosimc
 
         # CDLL[name] gives a fresh function object: setting its argtypes does not touch libcosimpy's.
@@ -222,7 +228,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
     started = _time.perf_counter()
 
     # which instance and variable each entry of the master's value vector is
-    owners: list[tuple[int, object]] = []
+    owners: list[tuple[int, FmuVariable]] = []
     for index, spec in enumerate(plan.instances):
         owners += [(index, var) for var in spec.reads]
 
@@ -314,7 +320,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
     return run_outcome(plan, status, message, data[:rows], started, failure=failure)
 
 
-def _setters(execution, slave_index: int) -> dict[str, Setter]:
+def _setters(execution: CosimExecution, slave_index: int) -> dict[str, Setter]:
     """libcosim's initial-value setters of one slave (each returns False if libcosim rejects the value)."""
     return {
         "Real": lambda vr, value: execution.real_initial_value(slave_index, vr, value),

@@ -17,15 +17,22 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..scenario import SweepSpec
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.figure import Figure
+
 __all__ = ["make_sweep_figures", "format_sweep_tables", "safe_name"]
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -52,8 +59,21 @@ def _text(value: object) -> str:
     return str(value)
 
 
+def _numbers(values: Sequence[object]) -> list[float]:
+    """The values that are numbers (int or float, not bool), in order."""
+    return [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)]
+
+
 def _numeric(values: Sequence[object]) -> bool:
-    return all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+    return len(_numbers(values)) == len(values)
+
+
+def _positions(values: Sequence[object]) -> dict[object, float]:
+    """Where each axis value is drawn: at the value itself if every value is a number, else at its index."""
+    numbers = _numbers(values)
+    if len(numbers) == len(values):
+        return {v: v for v in numbers}
+    return {v: i for i, v in enumerate(values)}
 
 
 def _runs(rows: Sequence[dict]) -> list[str]:
@@ -108,7 +128,9 @@ def make_sweep_figures(
     return written
 
 
-def _panels(plt, count: int, width: float = 3.6, height: float = 3.2, sharey: bool = True):
+def _panels(
+    plt: ModuleType, count: int, width: float = 3.6, height: float = 3.2, sharey: bool = True
+) -> tuple[Figure, list[Axes]]:
     columns = min(count, 4)
     lines = math.ceil(count / columns)
     fig, axes = plt.subplots(
@@ -120,12 +142,12 @@ def _panels(plt, count: int, width: float = 3.6, height: float = 3.2, sharey: bo
     return fig, flat[:count]
 
 
-def _rms_figure(plt, rows, spec: SweepSpec, label: str):
+def _rms_figure(plt: ModuleType, rows: Sequence[dict], spec: SweepSpec, label: str) -> Figure:
     runs = _runs(rows)
     others = [other for other in spec.labels if other != label]
     xs = _axis_values(rows, label)
     numeric = _numeric(xs)
-    position = {v: (v if numeric else i) for i, v in enumerate(xs)}
+    position = _positions(xs)
     groups: list[tuple] = []
     for row in rows:
         g = tuple(_key(row[o]) for o in others)
@@ -198,7 +220,7 @@ def _first_exit(rows: Sequence[dict]) -> tuple[float, bool, bool]:
     return (min(times) if times else math.nan), failed, inside
 
 
-def _envelope_figure(plt, rows, spec: SweepSpec, stop: float | None):
+def _envelope_figure(plt: ModuleType, rows: Sequence[dict], spec: SweepSpec, stop: float | None) -> Figure:
     from matplotlib.colors import LogNorm
 
     runs = _runs(rows)
@@ -214,7 +236,7 @@ def _envelope_figure(plt, rows, spec: SweepSpec, stop: float | None):
     norm = LogNorm(bottom, top, clip=True)  # exits cluster early: a log scale keeps them apart
     cmap = plt.get_cmap("magma")
     fig, axes = _panels(plt, len(runs), width=3.8, height=3.4, sharey=False)
-    image = None
+    image: ScalarMappable | None = None
     for ax, run in zip(axes, runs, strict=True):
         mine = [r for r in rows if r["run"] == run]
         if spec.mode == "grid":
@@ -248,14 +270,22 @@ def _envelope_figure(plt, rows, spec: SweepSpec, stop: float | None):
             ax.set_xticks(range(len(xs)), [_text(v) for v in xs], fontsize=8)
             ax.set_yticks(range(len(ys)), [_text(v) if v is not None else "" for v in ys], fontsize=8)
         else:
-            x_pos = {v: (v if _numeric(xs) else i) for i, v in enumerate(xs)}
-            y_pos = {v: (v if _numeric(ys) else i) for i, v in enumerate(ys)} if y_label else None
+            x_pos = _positions(xs)
+            y_pos = _positions(ys) if y_label else None
             left = [r for r in mine if _finite(r["first_violation_s"])]
             stayed = [r for r in mine if not _finite(r["first_violation_s"])]
 
-            def coords(items, x_pos=x_pos, y_pos=y_pos):
+            def coords(
+                items: Sequence[dict],
+                x_pos: dict[object, float] = x_pos,
+                y_pos: dict[object, float] | None = y_pos,
+            ) -> tuple[list[float], list[float]]:
                 x = [x_pos[_key(r[x_label])] for r in items]
-                y = [y_pos[_key(r[y_label])] for r in items] if y_label else [r["point"] for r in items]
+                y = (
+                    [y_pos[_key(r[y_label])] for r in items]
+                    if y_pos is not None
+                    else [r["point"] for r in items]
+                )
                 return x, y
 
             if left:

@@ -4,12 +4,14 @@ the figures."""
 from __future__ import annotations
 
 import contextlib
+import math
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
+from ...errors import PpcCosimError
 from ..engines import engine_named
 from ..progress import SweepProgress
 from ..results import CsvRecorder
@@ -131,17 +133,25 @@ def _collect(
                     _write_rows(out_dir / "runs", result)
                 if bar:
                     row = result.row
+                    wall = row["wall_time_s"]
                     bar.finished(
-                        result.name, str(row["status"]), float(row["wall_time_s"]), str(row["message"])
+                        result.name,
+                        str(row["status"]),
+                        float(wall) if isinstance(wall, int | float) else math.nan,
+                        str(row["message"]),
                     )
     except KeyboardInterrupt:
         client.cancel(list(futures))
-        for index, run in enumerate(runs):
-            if results[index] is None:
-                results[index] = failed_result(run, labels, "interrupted", "sweep interrupted")
-        write_sweep_csv(out_dir / "sweep.csv", [r.row for r in results], labels)
+        interrupted = [
+            r if r is not None else failed_result(run, labels, "interrupted", "sweep interrupted")
+            for r, run in zip(results, runs, strict=True)
+        ]
+        write_sweep_csv(out_dir / "sweep.csv", [r.row for r in interrupted], labels)
         raise
-    return results
+    collected = [r for r in results if r is not None]
+    if len(collected) != len(runs):  # as_completed yields every future once: a bug if one is missing
+        raise PpcCosimError(f"the sweep collected {len(collected)} results for its {len(runs)} runs")
+    return collected
 
 
 def _result_of(future: Any, run: SweepRun, labels: Sequence[str]) -> TaskResult:
@@ -157,6 +167,8 @@ def _result_of(future: Any, run: SweepRun, labels: Sequence[str]) -> TaskResult:
 
 def _write_rows(folder: Path, result: TaskResult) -> None:
     """The run's CSV (NAME.csv, or NAME.failed.csv) from the rows its task sent back; then drop them."""
+    if result.data is None:
+        raise PpcCosimError(f"run {result.name}: its task sent back no rows to write")
     recorder = CsvRecorder(folder, result.name, result.columns)
     recorder.write(result.data)
     recorder.finish(ok=result.row["status"] == "ok")

@@ -61,7 +61,9 @@ def sweep_row(run: SweepRun, labels: Sequence[str], summary: dict, extra: dict) 
     return row
 
 
-def run_sweep_task(run: SweepRun, labels: Sequence[str], engine: str = "fmpy", keep_rows: bool = False):
+def run_sweep_task(
+    run: SweepRun, labels: Sequence[str], engine: str = "fmpy", keep_rows: bool = False
+) -> TaskResult:
     """Run one co-simulation (in a Dask worker) with :func:`~ppc_cosim.cosim.runner.execute`;
     return its :class:`TaskResult`.
 
