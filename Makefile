@@ -1,6 +1,6 @@
 # Two commands on a fresh machine (Python 3.11, gcc, the package registries):
 #   make demo   creates .venv, installs, builds the FMUs, runs the paper comparison
-#   make test   creates .venv if needed, installs with test extras, runs the test suite
+#   make test   creates .venv if needed, installs with test extras, runs ruff, mypy and the test suite
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
@@ -23,10 +23,12 @@ demo: fmus
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 
 format: $(STAMP)
 	$(BIN)/ruff format .

@@ -275,9 +275,9 @@ def _metrics(f: FileReader, value: Any, names: list[str]) -> MetricsSpec:
     return replace(MetricsSpec(**_metric_roles(f, value, names)), **_metric_settings(f, value))
 
 
-def _metric_roles(f: FileReader, value: dict, names: list[str]) -> dict[str, str | None]:
+def _metric_roles(f: FileReader, value: dict, names: list[str]) -> dict[str, Any]:
     """The instance of each role; by default the instance named like the role, if any."""
-    roles = {}
+    roles: dict[str, str | None] = {}
     for role in METRICS_ROLES:
         if role in value:
             roles[role] = f.instance(f.string(value[role], f"metrics.{role}"), f"metrics.{role}", names)

@@ -189,7 +189,7 @@ class SweepSpec:
         first k samples do not change when ``samples`` grows.
         """
         if self.mode == "grid":
-            return list(itertools.product(*(p.values for p in self.parameters)))
+            return list(itertools.product(*(p.values or () for p in self.parameters)))
         import numpy as np
 
         rng = np.random.Generator(np.random.PCG64(self.seed))
@@ -198,7 +198,8 @@ class SweepSpec:
             point = []
             for p in self.parameters:
                 if p.distribution is None:
-                    point.append(p.values[int(rng.integers(len(p.values)))])
+                    choices = p.values or ()  # a Monte Carlo parameter has values or a distribution
+                    point.append(choices[int(rng.integers(len(choices)))])
                 elif p.distribution[0] == "uniform":
                     point.append(float(rng.uniform(p.distribution[1], p.distribution[2])))
                 else:
