@@ -1,12 +1,15 @@
 # Two commands on a fresh machine (Python 3.11, gcc, the package registries):
 #   make demo   creates .venv, installs, builds the FMUs, runs the paper comparison
 #   make test   creates .venv if needed, installs with test extras, runs the test suite
+# and, for the exit behaviour of the FMUs in C hosts (docs/known-issues.md):
+#   make check-exit   valgrind on the C hosts (installed with apt-get when missing, as root) and
+#                     50 runs of the threaded C host; prints the measured counts (a few minutes)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format fmus bench clean
+.PHONY: demo test lint format fmus bench clean check-exit valgrind
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +34,13 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
+
+valgrind:
+	@command -v valgrind >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -qq && apt-get install -y -qq valgrind; } \
+		|| { echo "valgrind is missing and cannot be installed (not root): apt-get install valgrind" >&2; exit 1; }
+
+check-exit: $(STAMP) valgrind
+	$(BIN)/python -m pytest -s -p no:cacheprovider tests/interop/c_host/check_exit.py
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

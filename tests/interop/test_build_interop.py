@@ -60,7 +60,8 @@ def test_entry_module_names_the_slave(built_fmus):
             entry = archive.read("resources/slavemodule.txt").decode()
             text = archive.read(f"resources/{entry}.py").decode()
         script = entry.removesuffix("_entry")
-        assert text.rstrip().endswith(f"from {script} import {name}  # noqa: E402, F401"), name
+        assert f"\n    from {script} import {name}  # noqa: E402, F401\n" in text, name
+        compile(text, entry, "exec")
 
 
 def test_without_shared_libpython_the_build_warns_and_still_works(tmp_path, monkeypatch):
@@ -81,3 +82,15 @@ def test_without_shared_libpython_the_build_warns_and_still_works(tmp_path, monk
         needed = subprocess.run([tool, "--print-needed", str(binary)], capture_output=True, text=True)
         assert needed.returncode == 0
         assert "libpython" not in needed.stdout
+
+
+def test_build_command_passes_portable(monkeypatch, tmp_path, capsys):
+    """`ppc-cosim build --portable NAMES` asks build_fmus for portable FMUs of those names."""
+    from ppc_cosim.cli import main
+
+    calls = []
+    monkeypatch.setattr(build, "build_fmus", lambda out, **kwargs: calls.append((out, kwargs)) or [])
+    assert main(["build", "--portable", "--out", str(tmp_path), "Reference"]) == 0
+    assert calls == [
+        (str(tmp_path), {"robot_urdf": calls[0][1]["robot_urdf"], "names": ["Reference"], "portable": True})
+    ]

@@ -2,27 +2,26 @@
 
 Every FMU carries the robot description as ``resources/robot.urdf`` and the
 FMU-side part of :mod:`ppc_cosim` (:data:`FMU_SIDE`: the models and the FMI
-plumbing, so a host needs numpy and pin installed, not this package).
+plumbing, so a host needs numpy and pin installed, not this package; with
+``portable`` the FMU carries those too: :mod:`ppc_cosim.cosim.portable`).
 Script file names are unique (pythonfmu loads FMUs whose scripts share a
 name into one module: upstream issue #228).
 
-Every FMU gets a small entry module (:data:`ENTRY_TEMPLATE`), named in
-``resources/slavemodule.txt``, that imports the slave class. It works around
-two problems of pythonfmu 0.7.0's binary:
+What the build changes in pythonfmu 0.7.0's output (docs/other-tools.md):
 
-- its ``findClass`` releases a reference to the module's globals that it
-  never took (``Py_DECREF`` of the borrowed ``PyModule_GetDict``) at every
-  fmi2Instantiate, so after a few instances of one FMU in a process the
-  dict is freed and the process crashes; the entry module adds one
-  unowned reference (Py_IncRef) per instantiation, which balances it;
-- on Linux the build makes the FMUs loadable by a plain C host (see
-  docs/other-tools.md): the binary does not link libpython, so a host that
-  dlopens it fails with ``undefined symbol: _Py_NoneStruct``. With the PyPI
-  ``patchelf`` tool the build records the build interpreter's libpython in
-  the binary (DT_NEEDED ``libpython3.X.so.1.0`` and a RUNPATH to its
-  ``LIBDIR``), and the entry module makes that libpython global before the
-  slave imports numpy, so a host that dlopens with ``RTLD_LOCAL`` (most do)
-  works too.
+- an entry module (:mod:`ppc_cosim.cosim.fmu_entry`), named in
+  ``resources/slavemodule.txt``, that balances the reference pythonfmu's
+  ``findClass`` steals at every fmi2Instantiate, makes libpython global for
+  hosts that dlopen with ``RTLD_LOCAL``, and reports a failed import in one
+  line on stderr;
+- in the linux64 binary, ``finalizePythonInterpreter`` (run by the library's
+  ELF destructor) returns at once: at process exit it read freed memory
+  (:mod:`ppc_cosim.cosim.exit_hook`);
+- on Linux, for plain C hosts (the binary does not link libpython, so a host
+  that dlopens it fails with ``undefined symbol: _Py_NoneStruct``): with the
+  PyPI ``patchelf`` tool the build records the build interpreter's libpython
+  in the binary (DT_NEEDED ``libpython3.X.so.1.0`` and a RUNPATH to its
+  ``LIBDIR``).
 """
 
 from __future__ import annotations
@@ -46,6 +45,9 @@ from xml.etree import ElementTree
 from ..errors import PpcCosimError
 from ..models.robot import RobotModel
 from ..models.robots import PAPER_URDF
+from .exit_hook import disable_exit_hook
+from .fmu_entry import ENTRY_MARKER, ENTRY_TEMPLATE, EntryFacts, entry_text
+from .portable import MANIFEST, VENDOR_FOLDER, Vendored, probe_imports, vendor
 
 __all__ = [
     "ENTRY_TEMPLATE",
@@ -82,74 +84,6 @@ RECIPES: tuple[FmuRecipe, ...] = (
     FmuRecipe("TSMC", "controller_fmu", "tsmc_slave.py"),
     FmuRecipe("FTSMC", "controller_fmu", "ftsmc_slave.py"),
 )
-
-ENTRY_TEMPLATE = '''\
-"""Entry module of the {model} FMU, written by ppc-cosim build (docs/other-tools.md).
-
-pythonfmu imports the module named in slavemodule.txt: this one; then, at
-every fmi2Instantiate, its findClass executes this file again with this
-module's globals and afterwards releases one reference to them that it never
-took (pythonfmu 0.7.0). Every execution after the import therefore adds one
-reference that no object owns (Py_IncRef), so the globals' count stays true:
-without it they are freed after a few instances (which crashed the process).
-The reference must not be held by a container: a list of the globals kept in
-the globals (an earlier version) makes the garbage collector count those
-references as internal, and at interpreter exit the globals were freed
-before their module was cleared (a crash in Py_Finalize).
-
-Python's extension modules (numpy, pinocchio, most of the standard library) do not
-link libpython; they take its symbols from the process's global scope. A C
-host that dlopens this FMU with RTLD_LOCAL loads libpython (a DT_NEEDED of
-the binary) into a local scope only, and importing numpy then fails with
-"undefined symbol". Re-opening the libpython already mapped in the process
-with RTLD_GLOBAL (through _imp, a built-in module: ctypes is itself an
-extension module) puts it into the global scope. It is a no-op in a Python
-host, and nothing is loaded that was not mapped already.
-"""
-
-
-def _make_libpython_global():
-    import os
-    import sys
-
-    if not hasattr(sys, "setdlopenflags") or not os.path.exists("/proc/self/maps"):
-        return
-    stem = "libpython" + ".".join(map(str, sys.version_info[:2]))
-    with open("/proc/self/maps") as maps:
-        paths = [line.split(None, 5)[-1].strip() for line in maps]
-    mapped = sorted({{p for p in paths if os.path.basename(p).startswith(stem)}})
-    if not mapped:
-        return
-    import _imp
-    from importlib.machinery import ModuleSpec
-
-    flags = sys.getdlopenflags()
-    sys.setdlopenflags(os.RTLD_NOW | os.RTLD_GLOBAL)
-    try:
-        _imp.create_dynamic(ModuleSpec("_ppc_cosim_libpython", None, origin=mapped[0]))
-    except ImportError:
-        pass  # expected: libpython has no PyInit function; the dlopen is what counts
-    finally:
-        sys.setdlopenflags(flags)
-
-
-def _balance_pythonfmu_decref():
-    executions = globals().get("{marker}", 0)
-    globals()["{marker}"] = executions + 1
-    if executions:  # a findClass execution: pythonfmu releases one reference it never took
-        import ctypes
-
-        ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
-
-
-_make_libpython_global()
-_balance_pythonfmu_decref()
-from {module} import {cls}  # noqa: E402, F401
-'''
-"""Text of ``resources/<script>_entry.py`` (formatted with model, module, cls and marker)."""
-
-ENTRY_MARKER = "_EXECUTIONS"
-"""Name the entry modules define in their globals: they balance pythonfmu themselves."""
 
 
 class LibpythonWarning(UserWarning):
@@ -210,37 +144,80 @@ def _c_host_support() -> tuple[Path, Path] | None:
     return lib, tool
 
 
-def _finish_fmu(fmu: Path, module: str, cls: str, support: tuple[Path, Path] | None) -> None:
-    """Add the entry module; with ``support`` (libpython, patchelf) also patch the linux64 binary."""
+def _record_libpython(data: bytes, name: str, support: tuple[Path, Path]) -> bytes:
+    """The linux64 binary ``data`` with libpython as a DT_NEEDED and its folder as RUNPATH (patchelf)."""
+    lib, tool = support
+    with tempfile.TemporaryDirectory(prefix="ppc_cosim_patch_") as tmp:
+        binary = Path(tmp) / Path(name).name
+        binary.write_bytes(data)
+        command = [str(tool), "--add-needed", lib.name, "--set-rpath", str(lib.parent), str(binary)]
+        result = subprocess.run(command, capture_output=True, text=True, check=False)
+        if result.returncode != 0:
+            raise PpcCosimError(f"patchelf failed on {name}: {result.stderr.strip()}")
+        return binary.read_bytes()
+
+
+def _finish_fmu(
+    fmu: Path,
+    module: str,
+    cls: str,
+    support: tuple[Path, Path] | None,
+    vendored: tuple[Vendored, Path] | None = None,
+) -> None:
+    """Add the entry module (and the vendored packages) and patch the linux64 binary.
+
+    The binary's exit hook is always disabled; with ``support`` (libpython,
+    patchelf) the binary also records libpython for C hosts. ``vendored``:
+    the packages of a portable FMU and the archive of them
+    (:func:`_vendored_archive`) the FMU's own files are appended to.
+    """
     with zipfile.ZipFile(fmu) as archive:
         infos = archive.infolist()
         contents = {info.filename: archive.read(info) for info in infos}
-    if support is not None:
-        lib, tool = support
-        binaries = [n for n in contents if n.startswith("binaries/linux64/") and n.endswith(".so")]
-        if len(binaries) != 1:
-            raise PpcCosimError(f"{fmu}: expected one binaries/linux64/*.so, found {binaries}")
-        with tempfile.TemporaryDirectory(prefix="ppc_cosim_patch_") as tmp:
-            binary = Path(tmp) / Path(binaries[0]).name
-            binary.write_bytes(contents[binaries[0]])
-            command = [str(tool), "--add-needed", lib.name, "--set-rpath", str(lib.parent), str(binary)]
-            result = subprocess.run(command, capture_output=True, text=True, check=False)
-            if result.returncode != 0:
-                raise PpcCosimError(f"patchelf failed on {fmu.name}: {result.stderr.strip()}")
-            contents[binaries[0]] = binary.read_bytes()
+    binaries = [n for n in contents if n.startswith("binaries/linux64/") and n.endswith(".so")]
+    if len(binaries) > 1 or (support is not None and not binaries):
+        raise PpcCosimError(f"{fmu}: expected one binaries/linux64/*.so, found {binaries}")
+    for name in binaries:
+        contents[name] = disable_exit_hook(contents[name], f"{fmu.name}:{name}")
+        if support is not None:
+            contents[name] = _record_libpython(contents[name], f"{fmu.name}:{name}", support)
     entry = f"{module}_entry"
     contents["resources/slavemodule.txt"] = entry.encode()
     guid = ElementTree.fromstring(contents["modelDescription.xml"]).get("guid", "")
-    guid_name = f"resources/{GUID_RESOURCE}"
-    entry_name = f"resources/{entry}.py"
-    entry_text = ENTRY_TEMPLATE.format(model=cls, module=module, cls=cls, marker=ENTRY_MARKER).encode()
+    facts = EntryFacts(vendored[0].paths, vendored[0].numpy_minimum) if vendored else None
     staged = fmu.with_name(fmu.name + ".tmp")
-    with zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as archive:
+    if vendored:
+        shutil.copyfile(vendored[1], staged)
+    with zipfile.ZipFile(staged, "a" if vendored else "w", zipfile.ZIP_DEFLATED) as archive:
         for info in infos:
             archive.writestr(info, contents[info.filename])
-        archive.writestr(entry_name, entry_text)
-        archive.writestr(guid_name, guid)
+        archive.writestr(f"resources/{entry}.py", entry_text(cls, module, cls, facts))
+        archive.writestr(f"resources/{GUID_RESOURCE}", guid)
     os.replace(staged, fmu)
+
+
+def _vendored_archive(vendored: Vendored, target: Path) -> Path:
+    """A zip of the vendored packages (and their manifest) under resources/site-packages.
+
+    Deflating them is most of a portable build, so it is done once for all the
+    FMUs that vendor the same files, and each FMU's own files are appended to a copy.
+    """
+    python = ".".join(map(str, sys.version_info[:2]))
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(f"resources/{VENDOR_FOLDER}/{MANIFEST}", vendored.manifest(python))
+        for relative, source in sorted(vendored.files.items()):
+            archive.write(source, f"resources/{VENDOR_FOLDER}/{relative}")
+    return target
+
+
+def _imports_of(fmu: Path, module: str, cls: str) -> dict[str, Path]:
+    """What the FMU imports from outside its resources (a probe on its extracted resources)."""
+    with tempfile.TemporaryDirectory(prefix="ppc_cosim_probe_") as tmp:
+        with zipfile.ZipFile(fmu) as archive:
+            for info in archive.infolist():
+                if info.filename.startswith("resources/"):
+                    archive.extract(info, tmp)
+        return probe_imports(Path(tmp) / "resources", module, cls)
 
 
 def _stage_fmu_side(target: Path) -> Path:
@@ -262,16 +239,16 @@ def build_fmus(
     names: list[str] | None = None,
     quiet: bool = True,
     c_host: bool = True,
+    portable: bool = False,
 ) -> list[Path]:
     """Build the FMUs named in ``names`` (default: all) into ``out_dir``; return their paths.
 
-    ``c_host`` (default on): on Linux, record the libpython dependency and add
-    the entry module so that a plain C host can load the FMUs; a warning
-    (:class:`LibpythonWarning`) replaces it when the interpreter has no shared
-    libpython or patchelf is missing.
+    ``c_host`` (default on): on Linux, record the libpython dependency so that
+    a plain C host can load the FMUs; a warning (:class:`LibpythonWarning`)
+    replaces it when the interpreter has no shared libpython or patchelf is
+    missing. ``portable``: vendor what each FMU imports (numpy, pin and its
+    libraries) into its ``resources/site-packages`` (:mod:`ppc_cosim.cosim.portable`).
     """
-    from pythonfmu.builder import FmuBuilder, get_model_class
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     robot_urdf = Path(robot_urdf)
@@ -282,32 +259,48 @@ def build_fmus(
     if unknown:
         raise PpcCosimError(f"unknown FMU name(s) {unknown}: expected some of {sorted(known)}")
     support = _c_host_support() if c_host else None
-    built: list[Path] = []
+    built: list[tuple[Path, str, str]] = []
     with tempfile.TemporaryDirectory(prefix="ppc_cosim_build_") as tmp:
         staged_robot = Path(tmp) / "robot.urdf"
         shutil.copyfile(robot_urdf, staged_robot)
         staged_core = _stage_fmu_side(Path(tmp) / "ppc_cosim")
         for name in wanted:
-            recipe = known[name]
-            script = script_path(recipe)
-            if not script.is_file():
-                raise PpcCosimError(f"FMU script {script} for {name} is missing")
-            sink = io.StringIO()
-            logging.getLogger("pythonfmu").setLevel(logging.WARNING)
-            try:
-                with contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
-                    fmu = Path(
-                        FmuBuilder.build_FMU(
-                            script,
-                            dest=out_dir / f"{name}.fmu",
-                            project_files=[staged_robot, staged_core],
-                            canGetAndSetFMUstate=True,
-                            canSerializeFMUstate=True,
-                        )
-                    )
-                    cls = get_model_class(script).__name__
-            finally:
-                sys.modules.pop(script.stem, None)
-            _finish_fmu(fmu, script.stem, cls, support)
-            built.append(fmu)
-    return built
+            built.append(_pythonfmu_build(known[name], [staged_robot, staged_core], out_dir, quiet))
+
+    with tempfile.TemporaryDirectory(prefix="ppc_cosim_vendor_") as tmp:
+        archives: dict[tuple[tuple[str, Path], ...], tuple[Vendored, Path]] = {}  # one per set of imports
+        for fmu, module, cls in built:
+            key = tuple(sorted(_imports_of(fmu, module, cls).items())) if portable else ()
+            if portable and key not in archives:
+                packages = vendor(dict(key))
+                archives[key] = (packages, _vendored_archive(packages, Path(tmp) / f"{len(archives)}.zip"))
+            _finish_fmu(fmu, module, cls, support, archives.get(key))
+    return [fmu for fmu, _, _ in built]
+
+
+def _pythonfmu_build(
+    recipe: FmuRecipe, project_files: list[Path], out_dir: Path, quiet: bool
+) -> tuple[Path, str, str]:
+    """pythonfmu's FMU of one recipe: (its path, the script's module name, the slave class name)."""
+    from pythonfmu.builder import FmuBuilder, get_model_class
+
+    script = script_path(recipe)
+    if not script.is_file():
+        raise PpcCosimError(f"FMU script {script} for {recipe.name} is missing")
+    sink = io.StringIO()
+    logging.getLogger("pythonfmu").setLevel(logging.WARNING)
+    try:
+        with contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
+            fmu = Path(
+                FmuBuilder.build_FMU(
+                    script,
+                    dest=out_dir / f"{recipe.name}.fmu",
+                    project_files=project_files,
+                    canGetAndSetFMUstate=True,
+                    canSerializeFMUstate=True,
+                )
+            )
+            cls = get_model_class(script).__name__
+    finally:
+        sys.modules.pop(script.stem, None)
+    return fmu, script.stem, cls
