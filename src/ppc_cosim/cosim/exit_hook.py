@@ -17,12 +17,13 @@ process that steps FMUs in worker threads it aborted at exit with
 "corrupted double-linked list".
 
 The fix turns ``finalizePythonInterpreter`` into an immediate return (its
-``endbr64`` is kept, then ``ret``). Nothing is lost: on exit the static
-destructor has already finalised the interpreter, and on ``dlclose`` the same
-static destructor runs (from ``__cxa_finalize``) right after the ELF
-destructor, releasing the ``PyState`` just as ``pyState = nullptr`` would
-have. The patch is applied only to the exact code of pythonfmu 0.7.0
-(checked by its SHA-256), so any other binary is left alone with a warning.
+``endbr64`` is kept, then ``ret``). Nothing is lost: when it runs, the static
+destructor has already finalised the interpreter. ``dlclose`` changes
+nothing: the binary defines ``STB_GNU_UNIQUE`` symbols, so glibc keeps it
+loaded (measured: after ``dlclose`` it is still loaded and the interpreter
+still initialised), and both destructors run only at exit. The patch is
+applied only to the exact code of pythonfmu 0.7.0 (checked by its SHA-256),
+so any other binary is left alone with a warning.
 """
 
 from __future__ import annotations
