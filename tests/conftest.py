@@ -347,13 +347,13 @@ def paper_scenario(
             instance["fmu"] = str(fmus / Path(instance["fmu"]).name)
     files = [str(fmus / f"{c}.fmu") for c in ([controllers] if isinstance(controllers, str) else controllers)]
     instances["controller"]["fmu"] = files[0] if isinstance(controllers, str) else files
-    run_start = instances["controller"].pop("run_start", {})
-    if isinstance(controllers, str):  # one run: its run_start values become the instance's start
-        instances["controller"]["start"] = instances["controller"].get("start", {}) | run_start.get(
-            controllers, {}
-        )
-    elif kept := {run: values for run, values in run_start.items() if run in controllers}:
-        instances["controller"]["run_start"] = kept
+    names = [controllers] if isinstance(controllers, str) else list(controllers)
+    controller = instances["controller"]
+    run_start = controller.pop("run_start", {})
+    if len(names) == 1:  # one FMU, one run: its run_start values become the instance's start
+        controller["start"] = controller.get("start", {}) | run_start.get(names[0], {})
+    elif kept := {run: values for run, values in run_start.items() if run in names}:
+        controller["run_start"] = kept
     changes = {"name": name, "record": record}
     data |= {key: value for key, value in changes.items() if value is not None}
     experiment = {"stop": stop, "step": step}

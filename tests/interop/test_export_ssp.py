@@ -67,11 +67,14 @@ def test_ssp_holds_the_scenario(paper_scenario, tmp_path):
     assert kinds == {v.name: v.causality for v in md.modelVariables if v.causality in kinds.values()}
     assert kinds["tau[1]"] == "output" and kinds["q[2]"] == "input" and kinds["a40"] == "parameter"
     # the start values, bound to the system, named instance.variable
-    assert not ssd.system.parameterBindings and not components["controller"].parameterBindings
+    assert not ssd.system.parameterBindings and not components["reference"].parameterBindings
     (binding,) = components["plant"].parameterBindings
     assert binding.source == start_values_path("plant") and binding.source in names
     values = {p.name: (p.type, p.value) for p in binding.parameterValues[0].parameters}
     assert values == {"integrator": ("String", "euler"), "substeps": ("Integer", "1")}
+    (binding,) = components["controller"].parameterBindings  # the run's run_start: the paper's law
+    values = {p.name: (p.type, float(p.value)) for p in binding.parameterValues[0].parameters}
+    assert values == {"phi_max": ("Real", 1.0e6)}
     assert 'algorithm="jacobi"' in ssd_text and 'stepSize="0.001"' in ssd_text
     assert {u.name for u in ssd.units} >= {"rad", "rad/s", "N.m", "m"}
 
@@ -130,7 +133,8 @@ def test_fmpy_simulate_ssp_runs_the_exported_system(controller, paper_scenario, 
     path = paper_scenario([controller], stop=0.5, master="jacobi", plant_start={"substeps": 1})
     ssp = _export(path, tmp_path / "system.ssp")
     parameters = fmpy_parameter_set(ssp)
-    assert [(p.name, p.value) for p in parameters.parameters] == [("plant.substeps", "1")]
+    paper_law = [("controller.phi_max", "1000000.0")] if controller == "PPC_STSMC" else []  # run_start
+    assert [(p.name, p.value) for p in parameters.parameters] == [("plant.substeps", "1"), *paper_law]
     result = simulate_ssp(str(ssp), stop_time=0.5, step_size=1e-3, parameter_set=parameters)
     (plan,) = plan_runs(load_scenario(path))
     times, rows = _FmpySspLoop(plan, tmp_path).run(0.5, 1e-3)

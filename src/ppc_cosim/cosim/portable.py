@@ -162,8 +162,7 @@ def _library_closure(objects: list[Path], roots: list[Path]) -> tuple[dict[str, 
         needed, folders = dynamic_dependencies(pending.pop())
         for name in needed:
             found = next((Path(f) / name for f in folders if (Path(f) / name).is_file()), None)
-            inside = found is not None and any(found.resolve().is_relative_to(r) for r in roots)
-            if not inside:
+            if found is None or not any(found.resolve().is_relative_to(r) for r in roots):
                 system.add(name)
                 continue
             relative = _relative_to_site(Path(os.path.normpath(found)), roots).as_posix()
@@ -175,7 +174,7 @@ def _library_closure(objects: list[Path], roots: list[Path]) -> tuple[dict[str, 
 
 def _record(dist: metadata.Distribution) -> list[str]:
     """The real paths of the files a distribution's RECORD lists."""
-    base = str(Path(dist.locate_file("")).resolve())
+    base = str(Path(str(dist.locate_file(""))).resolve())
     return [os.path.normpath(os.path.join(base, f)) for f in dist.files or ()]
 
 
@@ -188,7 +187,7 @@ def _distributions_of(files: dict[str, Path]) -> list[tuple[metadata.Distributio
 
 def _numpy_minimum(distributions: list[metadata.Distribution]) -> tuple[int, ...]:
     """The highest ``numpy>=X.Y`` lower bound in the distributions' requirements (() if none)."""
-    bounds = [()]
+    bounds: list[tuple[int, ...]] = [()]
     for dist in distributions:
         for requirement in dist.requires or ():
             match = re.match(r"numpy\s*([^;]*)", requirement)
