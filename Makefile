@@ -1,12 +1,15 @@
-# Two commands on a fresh machine (Python 3.11, gcc, the package registries):
+# On a fresh machine (Python 3.11, gcc, the package registries):
 #   make demo   creates .venv, installs, builds the FMUs, runs the paper comparison
 #   make test   creates .venv if needed, installs with test extras, runs ruff, mypy and the test suite
+#   make check-wheel   builds the wheel, installs it in a fresh virtual environment outside the
+#               repository and runs `ppc-cosim paper --stop 2` from an empty folder (a minute or two;
+#               tests/packaging/check_wheel.py; CI runs it after make test)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format fmus bench clean
+.PHONY: demo test check-wheel lint format fmus bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +28,9 @@ test: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 	$(BIN)/python -m pytest
+
+check-wheel: $(STAMP)
+	$(BIN)/python -m pytest tests/packaging/check_wheel.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -14,6 +14,7 @@ import pkgutil
 import sys
 from collections.abc import Sequence
 
+from .. import __version__
 from ..errors import PpcCosimError
 
 __all__ = ["main", "make_parser"]
@@ -25,6 +26,7 @@ def make_parser() -> argparse.ArgumentParser:
         prog="ppc-cosim",
         description="Prescribed-performance robot control as FMI 2.0 co-simulation FMUs.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):

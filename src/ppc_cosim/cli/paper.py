@@ -4,7 +4,8 @@ Runs scenarios/paper.toml (explicit Euler plant at 1 ms, 20 s, the four
 controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
 TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 (RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
-measured ones. Missing FMUs are built first. The eight runs go to --jobs
+measured ones. The FMUs are taken from --fmus (default ./fmus: relative to the
+current folder, like the results); missing ones are built there first. The eight runs go to --jobs
 processes (default: the number of cores), each the same call as a sequential
 run, so the results are identical; a scenario's figures are drawn as soon as
 its last run ends, while the other scenario's runs go on.
@@ -33,7 +34,13 @@ SCENARIO_FILES = ("paper.toml", "paper_rk4.toml")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
     parser.add_argument(
-        "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenarios' paths"
+        "--fmus",
+        default="fmus",
+        metavar="DIR",
+        help="FMU folder; missing FMUs are built there (default: fmus)",
+    )
+    parser.add_argument(
+        "--stop", type=float, help="stop time in s, overriding the scenarios' 20 s (a quick look)"
     )
     parser.add_argument(
         "--jobs",
@@ -45,15 +52,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def scenarios_dir() -> Path:
-    """The repository's scenarios/ (next to src/ in an editable install), else ./scenarios."""
+    """The example scenarios: the installed package's copy (ppc_cosim/scenarios, in the wheel), else the
+    repository's scenarios/ next to src/ (a source checkout)."""
     import ppc_cosim
 
-    candidates = [Path(ppc_cosim.__file__).resolve().parents[2] / "scenarios", Path.cwd() / "scenarios"]
+    package = Path(ppc_cosim.__file__).resolve().parent
+    candidates = [package / "scenarios", package.parents[1] / "scenarios"]
     for folder in candidates:
         if all((folder / name).is_file() for name in SCENARIO_FILES):
             return folder
     looked = " and ".join(str(c) for c in candidates)
-    raise ScenarioError(f"cannot find {' and '.join(SCENARIO_FILES)}: looked in {looked}")
+    raise ScenarioError(
+        f"cannot find {' and '.join(SCENARIO_FILES)}: looked in {looked}; reinstall ppc-cosim"
+    )
 
 
 def draw_figures(results: Sequence[RunResult], out_dir: Path, scenario: Scenario) -> list[Path]:
@@ -73,7 +84,10 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario, plan_runs
 
     folder = scenarios_dir()
-    scenarios = [load_scenario(folder / name).with_options(fmu_dir=args.fmus) for name in SCENARIO_FILES]
+    scenarios = [
+        load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=args.fmus)
+        for name in SCENARIO_FILES
+    ]
     build_missing_fmus(scenarios)
     plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
     out = Path(args.out)
