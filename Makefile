@@ -1,7 +1,10 @@
-# Two commands on a fresh machine (Python 3.11, gcc, the package registries):
+# On a fresh machine (Python 3.11, gcc, the package registries):
 #   make demo   creates .venv, installs, builds the FMUs, runs the paper comparison
 #   make test   creates .venv if needed, installs with test extras, runs ruff, mypy and the test suite
-# and, for the exit behaviour of the FMUs in C hosts (docs/known-issues.md):
+#   make check-wheel   builds the wheel, installs it in a fresh virtual environment outside the
+#               repository and runs `ppc-cosim paper --stop 2` from an empty folder (a minute or two;
+#               tests/packaging/check_wheel.py; CI runs it after make test)
+# For the exit behaviour of the FMUs in C hosts (docs/known-issues.md; CI runs it too):
 #   make check-exit   valgrind on the C hosts (installed with apt-get when missing, as root) and
 #                     50 runs of the threaded C host; prints the measured counts (a few minutes)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -9,7 +12,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format fmus bench clean check-exit valgrind
+.PHONY: demo test check-wheel check-exit valgrind lint format fmus bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +31,9 @@ test: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 	$(BIN)/python -m pytest
+
+check-wheel: $(STAMP)
+	$(BIN)/python -m pytest tests/packaging/check_wheel.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
