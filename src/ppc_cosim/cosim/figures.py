@@ -15,12 +15,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .metrics import prescribed_envelope
+from .plotting import figure_folder, pyplot
 from .results import vector_columns
 from .scenario import MetricsSpec
 
@@ -33,15 +33,6 @@ __all__ = ["make_figures"]
 _AXES = ("x", "y", "z")
 
 
-def _pyplot() -> ModuleType:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _columns(frame: pd.DataFrame, instance: str | None, variable: str) -> np.ndarray | None:
     cols = vector_columns(frame.columns, instance, variable)
     return frame[cols].to_numpy(dtype=float) if cols else None
@@ -49,9 +40,8 @@ def _columns(frame: pd.DataFrame, instance: str | None, variable: str) -> np.nda
 
 def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: MetricsSpec) -> list[Path]:
     """Draw the figures of ``runs`` ({run name: DataFrame of its CSV}) into ``out_dir``; return the files."""
-    plt = _pyplot()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    plt = pyplot()
+    out_dir = figure_folder(out_dir)
     written: list[Path] = []
     if not runs:
         return written

@@ -3,7 +3,10 @@
 Built into each FMU as a project file; the scripts import it by this (unique) module name.
 """
 
-from pythonfmu import Fmi2Causality, Fmi2Variability
+from collections.abc import Iterable
+from typing import Any
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial
 from pythonfmu.variables import ScalarVariable
 
@@ -29,3 +32,13 @@ def parameter_variable(kind: type[ScalarVariable], name: str) -> ScalarVariable:
     """A fixed parameter with an exact start value."""
     fixed = Fmi2Variability.fixed
     return kind(name, causality=Fmi2Causality.parameter, variability=fixed, initial=Fmi2Initial.exact)
+
+
+def declare(
+    slave: Fmi2Slave, causality: str, variables: Iterable[tuple[type[ScalarVariable], str, Any]]
+) -> None:
+    """Give ``slave`` each (kind, name, start value) as an attribute and register it, in order."""
+    make = {"input": input_variable, "output": output_variable, "parameter": parameter_variable}[causality]
+    for kind, name, start in variables:
+        setattr(slave, name, start)
+        slave.register_variable(make(kind, name))

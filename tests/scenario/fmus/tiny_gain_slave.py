@@ -5,7 +5,7 @@ y = -k x, held over [t, t + h]; before its first doStep y = 0.
 """
 
 from pythonfmu import Fmi2Slave, Real
-from slave_variables import input_variable, output_variable, parameter_variable
+from slave_variables import declare
 
 
 class TinyGain(Fmi2Slave):
@@ -13,12 +13,9 @@ class TinyGain(Fmi2Slave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.x = 0.0
-        self.y = 0.0
-        self.k = 2.0
-        self.register_variable(input_variable(Real, "x"))
-        self.register_variable(output_variable(Real, "y"))
-        self.register_variable(parameter_variable(Real, "k"))
+        declare(self, "input", [(Real, "x", 0.0)])
+        declare(self, "output", [(Real, "y", 0.0)])
+        declare(self, "parameter", [(Real, "k", 2.0)])
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         self.y = -self.k * self.x

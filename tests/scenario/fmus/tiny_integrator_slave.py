@@ -10,7 +10,7 @@ exist for type checks.
 
 from pythonfmu import Boolean, Fmi2Slave, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
-from slave_variables import input_variable, output_variable, parameter_variable
+from slave_variables import declare
 
 
 class TinyIntegrator(Fmi2Slave):
@@ -18,24 +18,11 @@ class TinyIntegrator(Fmi2Slave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.u = 0.0
-        self.x = 0.0
-        self.x0 = 1.0
-        self.t_seen = -1.0
-        self.fail_at = -1.0
-        self.fail_mode = 0
-        self.label = "tiny"
-        self.flag = False
-        self.count = 3
-        self.mode_in = 0
-        self.register_variable(input_variable(Real, "u"))
-        self.register_variable(input_variable(Integer, "mode_in"))
-        self.register_variable(output_variable(Real, "x"))
-        self.register_variable(output_variable(Real, "t_seen"))
-        for kind, name in ((Real, "x0"), (Real, "fail_at"), (Integer, "fail_mode")):
-            self.register_variable(parameter_variable(kind, name))
-        for kind, name in ((String, "label"), (Boolean, "flag"), (Integer, "count")):
-            self.register_variable(parameter_variable(kind, name))
+        declare(self, "input", [(Real, "u", 0.0), (Integer, "mode_in", 0)])
+        declare(self, "output", [(Real, "x", 0.0), (Real, "t_seen", -1.0)])
+        parameters = [(Real, "x0", 1.0), (Real, "fail_at", -1.0), (Integer, "fail_mode", 0)]
+        declare(self, "parameter", [*parameters, (String, "label", "tiny"), (Boolean, "flag", False)])
+        declare(self, "parameter", [(Integer, "count", 3)])
 
     def exit_initialization_mode(self) -> None:
         if self.x0 < 0.0:

@@ -9,7 +9,7 @@ kills it every time. crash_mode 0 never crashes.
 import os
 
 from pythonfmu import Fmi2Slave, Integer, Real, String
-from slave_variables import output_variable, parameter_variable
+from slave_variables import declare
 
 
 class CrashOnce(Fmi2Slave):
@@ -17,14 +17,9 @@ class CrashOnce(Fmi2Slave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        self.x = 0.0
-        self.x0 = 1.0
-        self.crash_at = 0.05
-        self.crash_mode = 0
-        self.marker = ""
-        self.register_variable(output_variable(Real, "x"))
-        for kind, name in ((Real, "x0"), (Real, "crash_at"), (Integer, "crash_mode"), (String, "marker")):
-            self.register_variable(parameter_variable(kind, name))
+        declare(self, "output", [(Real, "x", 0.0)])
+        parameters = [(Real, "x0", 1.0), (Real, "crash_at", 0.05), (Integer, "crash_mode", 0)]
+        declare(self, "parameter", [*parameters, (String, "marker", "")])
 
     def exit_initialization_mode(self) -> None:
         self.x = self.x0

@@ -62,9 +62,9 @@ def draw_figures(
 
     With several compared files, each file's figures go to ``out_dir/<compared file's stem>/``.
     """
-    from ..figures import _pyplot
+    from ..plotting import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     out_dir = Path(out_dir)
     written: list[Path] = []
     for comparison in comparisons:

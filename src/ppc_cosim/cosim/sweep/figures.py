@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..plotting import figure_folder, pyplot
 from ..scenario import SweepSpec
 
 if TYPE_CHECKING:
@@ -30,15 +31,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["make_sweep_figures", "format_sweep_tables", "safe_name"]
-
-
-def _pyplot() -> ModuleType:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def safe_name(label: str) -> str:
@@ -108,9 +100,8 @@ def make_sweep_figures(
     rows: Sequence[dict], spec: SweepSpec, out_dir: str | Path, stop: float | None = None
 ) -> list[Path]:
     """Draw rms_vs_LABEL.png for every swept parameter and envelope_map.png; return the files."""
-    plt = _pyplot()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    plt = pyplot()
+    out_dir = figure_folder(out_dir)
     written: list[Path] = []
     if not rows:
         return written
