@@ -39,6 +39,7 @@ TOP_KEYS = (
     "record",
     "metrics",
     "sweep",
+    "tune",  # read by ppc-cosim tune (cosim.tune, docs/tuning.md); the other commands ignore it
 )
 EXPERIMENT_KEYS = ("start", "stop", "step")
 MASTER_KEYS = ("algorithm", "order")
