@@ -193,18 +193,13 @@ void fmu_load(Fmu *fmu, const char *role, const char *dir, int global)
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", fmu->dir, fmu->identifier);
     fmu->library = dlopen(path, RTLD_NOW | (global ? RTLD_GLOBAL : RTLD_LOCAL));
     if (!fmu->library) host_fail("dlopen failed", dlerror());
-    fmu->instantiate = symbol(fmu, "fmi2Instantiate");
-    fmu->freeInstance = symbol(fmu, "fmi2FreeInstance");
-    fmu->setupExperiment = symbol(fmu, "fmi2SetupExperiment");
-    fmu->enterInitializationMode = symbol(fmu, "fmi2EnterInitializationMode");
-    fmu->exitInitializationMode = symbol(fmu, "fmi2ExitInitializationMode");
-    fmu->terminate = symbol(fmu, "fmi2Terminate");
-    fmu->getReal = symbol(fmu, "fmi2GetReal");
-    fmu->setReal = symbol(fmu, "fmi2SetReal");
-    fmu->setInteger = symbol(fmu, "fmi2SetInteger");
-    fmu->setBoolean = symbol(fmu, "fmi2SetBoolean");
-    fmu->setString = symbol(fmu, "fmi2SetString");
-    fmu->doStep = symbol(fmu, "fmi2DoStep");
+#define LOAD(field, name) fmu->field = symbol(fmu, "fmi2" #name)
+    LOAD(instantiate, Instantiate); LOAD(freeInstance, FreeInstance); LOAD(terminate, Terminate);
+    LOAD(setupExperiment, SetupExperiment); LOAD(enterInitializationMode, EnterInitializationMode);
+    LOAD(exitInitializationMode, ExitInitializationMode); LOAD(doStep, DoStep);
+    LOAD(getReal, GetReal); LOAD(setReal, SetReal); LOAD(setInteger, SetInteger);
+    LOAD(setBoolean, SetBoolean); LOAD(setString, SetString);
+#undef LOAD
 }
 
 static const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};

@@ -38,6 +38,17 @@ def _columns(frame: pd.DataFrame, instance: str | None, variable: str) -> np.nda
     return frame[cols].to_numpy(dtype=float) if cols else None
 
 
+def _measured_and_reference(
+    frame: pd.DataFrame, spec: MetricsSpec, measured: str, reference: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(time, the plant's ``measured`` columns, the reference's ``reference`` ones), or None."""
+    plant = _columns(frame, spec.plant, measured)
+    desired = _columns(frame, spec.reference, reference)
+    if plant is None or desired is None:
+        return None
+    return frame["time"].to_numpy(dtype=float), plant, desired
+
+
 def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: MetricsSpec) -> list[Path]:
     """Draw the figures of ``runs`` ({run name: DataFrame of its CSV}) into ``out_dir``; return the files."""
     plt = pyplot()
@@ -65,11 +76,9 @@ def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: Me
         inset = ax.inset_axes([0.5, 0.45, 0.46, 0.5])
         psi_drawn = False
         for name, frame in runs.items():
-            q = _columns(frame, spec.plant, "q")
-            q_ref = _columns(frame, spec.reference, "q_ref")
-            if q is None or q_ref is None:
+            if (joints := _measured_and_reference(frame, spec, "q", "q_ref")) is None:
                 continue
-            t = frame["time"].to_numpy(dtype=float)
+            t, q, q_ref = joints
             e = q[:, j] - q_ref[:, j]
             ax.plot(t, e, color=colours[name], lw=1.0, label=name)
             late = t >= zoom_from
@@ -114,11 +123,9 @@ def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: Me
         for i in range(3):
             axes7[i].plot(t0, ee_ref[:, i], "k--", lw=1.2, label="reference")
         for name, frame in runs.items():
-            ee = _columns(frame, spec.plant, "ee")
-            ref = _columns(frame, spec.reference, "ee_ref")
-            if ee is None or ref is None:
+            if (positions := _measured_and_reference(frame, spec, "ee", "ee_ref")) is None:
                 continue
-            t = frame["time"].to_numpy(dtype=float)
+            t, ee, ref = positions
             for i in range(3):
                 axes7[i].plot(t, ee[:, i], color=colours[name], lw=0.9, label=name)
                 axes8[i].plot(t, ref[:, i] - ee[:, i], color=colours[name], lw=0.9, label=name)
