@@ -65,4 +65,10 @@ def run(args: argparse.Namespace) -> int:
     failed = [r for r in results if not r.ok]
     for r in failed:
         print(f"ppc-cosim run: {r.message}", file=sys.stderr)
+    if failed:
+        print(
+            f"ppc-cosim run: {scenario.path}: {len(failed)} of {len(results)} run(s) did not complete "
+            f"(summary.csv in {out})",
+            file=sys.stderr,
+        )
     return 1 if failed else 0

@@ -63,10 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario, plan_sweep
     from ..cosim.sweep import format_sweep_tables, run_sweep
 
-    if args.retries < 0:
-        from ..errors import PpcCosimError
-
-        raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
+    _check_options(args)
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
     )
@@ -96,6 +93,50 @@ def run(args: argparse.Namespace) -> int:
         + (f", {len(result.figures)} figures in {out / 'figures'}" if result.figures else "")
     )
     return 0
+
+
+SCHEDULER_SCHEMES = ("tcp", "tls", "ws", "wss")
+"""The Dask address schemes a scheduler on another process or machine can have."""
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse --retries < 0, --workers < 1 and a --scheduler that is no Dask address, before anything."""
+    from ..errors import PpcCosimError
+
+    if args.retries < 0:
+        raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise PpcCosimError(f"--workers {args.workers}: expected at least 1 worker")
+    if args.scheduler is not None:
+        problem = _address_problem(args.scheduler)
+        if problem:
+            raise PpcCosimError(
+                f"--scheduler {args.scheduler!r}: {problem}; expected SCHEME://HOST:PORT with SCHEME one of "
+                f"{', '.join(SCHEDULER_SCHEMES)} (e.g. tcp://10.0.0.5:8786)"
+            )
+
+
+def _address_problem(address: str) -> str:
+    """Why ``address`` is no Dask scheduler address ("" if it is one); no scheme means tcp, as in Dask."""
+    from urllib.parse import urlsplit
+
+    scheme, found, _ = address.partition("://")
+    if not found:
+        address, scheme = f"tcp://{address}", "tcp"
+    if scheme not in SCHEDULER_SCHEMES:
+        return f"unknown address scheme {scheme!r}"
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError as exc:
+        return f"not an address ({exc})"
+    if not parts.hostname:
+        return "no host"
+    if port is None or port == 0:
+        return "no port"
+    if parts.path or parts.query or parts.fragment:
+        return "more than HOST:PORT after the scheme"
+    return ""
 
 
 def _replot(scenario: Scenario, out: Path) -> int:

@@ -32,7 +32,7 @@ from types import FrameType
 import numpy as np
 
 from .fmu_loader import LoadedFMU, open_fmu, status_label
-from .outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
+from .outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome, start_value_origin
 from .scenario import RunPlan
 from .start_values import StartValueError, fmpy_setters, set_start_values
 
@@ -172,9 +172,10 @@ def _failure_message(plan: RunPlan, failure: _FailureError) -> str:
     if logged.startswith(prefix):
         logged = logged[len(prefix) :]
     verb = "logged" if failure.logged else "returned"
+    origin = start_value_origin(plan, slot.name, f"{failure.call} {logged}") if failure.t is None else ""
     return (
         f"run {plan.name}: instance {slot.name} ({slot.fmu_name}): {failure.call}{when} "
-        f"{verb} {status_label(failure.status)}: {logged}"
+        f"{verb} {status_label(failure.status)}: {logged}{origin}"
     )
 
 

@@ -3,6 +3,7 @@ as fields (where, which instance, which FMI call and status, and a joint outside
 
 from __future__ import annotations
 
+import re
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -15,7 +16,16 @@ from .metrics import prescribed_envelope
 from .results import joint_errors
 from .scenario import MetricsSpec, RunPlan
 
-__all__ = ["EnvelopeExit", "Failure", "Outcome", "ProgressFn", "Recorder", "envelope_exit", "run_outcome"]
+__all__ = [
+    "EnvelopeExit",
+    "Failure",
+    "Outcome",
+    "ProgressFn",
+    "Recorder",
+    "envelope_exit",
+    "run_outcome",
+    "start_value_origin",
+]
 
 
 class Recorder(Protocol):
@@ -101,6 +111,21 @@ def envelope_exit(data: np.ndarray, columns: list[str], spec: MetricsSpec) -> En
     if not outside.size:
         return None
     return EnvelopeExit(joint=int(outside[0]) + 1, normalised_error=float(eps[outside[0]]))
+
+
+def start_value_origin(plan: RunPlan, instance: str | None, text: str) -> str:
+    """`` (set in FILE: KEY, ...)``: the scenario keys of the start values of ``instance`` (None: of
+    every instance) that ``text`` (an FMU's refusal) names as ``NAME = ...``, NAME a variable or its
+    vector's base name; "" if it names none."""
+    keys: list[str] = []
+    for spec in plan.instances:
+        if instance is not None and spec.name != instance:
+            continue
+        for variable, key in spec.start_keys:
+            base = re.escape(re.sub(r"\[\d+\]\Z", "", variable))
+            if key not in keys and re.search(rf"(?<![\w.\[]){base}(?:\[\d+\])? = ", text):
+                keys.append(key)
+    return f" (set in {plan.scenario}: {', '.join(keys)})" if keys else ""
 
 
 def run_outcome(

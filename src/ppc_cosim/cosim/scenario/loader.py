@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import ScenarioError
-from .file_reader import FileReader, describe
+from .file_reader import FileReader, describe, shorten
 from .model import (
     ALGORITHMS,
     ConnectionSpec,
@@ -23,6 +23,7 @@ from .model import (
     MetricsSpec,
     Scenario,
     experiment_grid,
+    resolved_path,
     varied_instance,
 )
 from .sweep_table import read_sweep
@@ -58,7 +59,16 @@ METRICS_KEYS = (
     "du",
 )
 METRICS_ROLES = ("plant", "reference", "controller")
-_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+METRICS_LOWEST = {
+    "psi0": (0.0, True),
+    "psi_inf": (0.0, True),
+    "convergence_threshold": (0.0, True),
+    "mu": (0.0, False),
+    "dl": (0.0, True),
+    "du": (0.0, True),
+}
+"""(lowest value, strictly above it) of the metrics settings: the envelope psi(t) > 0 (paper eq. 12)."""
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -67,7 +77,7 @@ def load_scenario(path: str | Path) -> Scenario:
     f = FileReader(path)
     data = _read_toml(path)
     f.keys(data, TOP_KEYS, "")
-    name = f.string(data.get("name", path.stem), "name")
+    name = _name(f, data, path)
     description = data.get("description", "")
     if not isinstance(description, str):
         raise f.error("description", f"is {describe(description)}", "a string")
@@ -79,7 +89,8 @@ def load_scenario(path: str | Path) -> Scenario:
     algorithm, order = _master(f, data.get("master", {}), names)
     connections = _connections(f, data.get("connections", []), names)
     record = _record(f, data.get("record", {}), names)
-    metrics = _metrics(f, data.get("metrics", {}), names)
+    metrics_table = f.table(data.get("metrics", {}), "metrics")
+    metrics = _metrics(f, metrics_table, names)
     sweep = read_sweep(f, data["sweep"], names, _run_names(name, instances)) if "sweep" in data else None
     return Scenario(
         path=path,
@@ -93,20 +104,34 @@ def load_scenario(path: str | Path) -> Scenario:
         record=record,
         metrics=metrics,
         sweep=sweep,
+        metrics_given=tuple(k for k in metrics_table if k not in METRICS_ROLES),
     )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    """The file's TOML document (ScenarioError if it is missing, unreadable or not TOML)."""
+    """The file's TOML document (ScenarioError if it is missing, unreadable, not UTF-8 or not TOML)."""
     try:
         with path.open("rb") as stream:
             return tomllib.load(stream)
     except FileNotFoundError:
         raise ScenarioError(f"{path}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            f"{path}: not UTF-8 text (byte {exc.start}); expected a TOML file in UTF-8"
+        ) from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # TOMLDecodeError, and int() refusing an integer of more than 4300 digits
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read the file: {exc.strerror}") from None
+
+
+def _name(f: FileReader, data: dict[str, Any], path: Path) -> str:
+    """The scenario's ``name`` (default: the file's stem), a plain name: it names the runs' CSV files."""
+    if "name" in data:
+        return f.plain_name(data["name"], "name")
+    return f.plain_name(path.stem, "name", "the name (from the file name)")
 
 
 def _experiment(f: FileReader, data: dict[str, Any]) -> Experiment:
@@ -141,7 +166,7 @@ def _instances(f: FileReader, table: dict, base: Path) -> tuple[InstanceSpec, ..
     varied = None
     for name, spec in table.items():
         key = f"instances.{name}"
-        if not _NAME.match(name):
+        if not _IDENTIFIER.fullmatch(name):
             raise f.error(key, f"instance name {name!r} is not an identifier", "letters, digits, _")
         spec = f.table(spec, key)
         f.keys(spec, INSTANCE_KEYS, f"{key}.")
@@ -179,8 +204,18 @@ def _fmu_files(f: FileReader, spec: dict, key: str, base: Path) -> tuple[Path, .
     if "fmu" not in spec:
         raise f.error(f"{key}.fmu", "missing", "an FMU file (or a list of them, one run each)")
     raw = spec["fmu"]
-    files = (f.string(raw, f"{key}.fmu"),) if isinstance(raw, str) else f.strings(raw, f"{key}.fmu")
-    return tuple((base / file).resolve() for file in files)
+    if isinstance(raw, str):
+        return (_fmu_path(f, base, f.string(raw, f"{key}.fmu"), f"{key}.fmu"),)
+    files = f.strings(raw, f"{key}.fmu")
+    return tuple(_fmu_path(f, base, file, f"{key}.fmu[{i}]") for i, file in enumerate(files))
+
+
+def _fmu_path(f: FileReader, base: Path, file: str, key: str) -> Path:
+    """``file`` resolved against ``base`` (ScenarioError for a symbolic link loop or a NUL character)."""
+    try:
+        return resolved_path(base / file)
+    except ValueError as exc:
+        raise f.error(key, f"{shorten(file)} {exc}", "the path of an FMU file") from None
 
 
 def _check_fmu_list(f: FileReader, key: str, fmus: tuple[Path, ...], varied: str | None) -> None:
@@ -192,6 +227,8 @@ def _check_fmu_list(f: FileReader, key: str, fmus: tuple[Path, ...], varied: str
             "a list of FMUs on one instance only (one run per FMU)",
         )
     stems = [p.stem for p in fmus]
+    for i, stem in enumerate(stems):
+        f.plain_name(stem, f"{key}.fmu[{i}]", "the file name (it names a run)")
     dup = next((s for s in stems if stems.count(s) > 1), None)
     if dup:
         raise f.error(f"{key}.fmu", f"two FMUs named {dup}", "distinct file names (they name the runs)")
@@ -308,4 +345,15 @@ def _metric_settings(f: FileReader, value: dict) -> dict[str, Any]:
             )
     if "psi0" in value:
         options["psi0"] = f.numbers(value["psi0"], "metrics.psi0")
+    for key, lowest in METRICS_LOWEST.items():
+        if key in options:
+            _at_least(f, f"metrics.{key}", options[key], *lowest)
     return options
+
+
+def _at_least(f: FileReader, key: str, value: float | tuple[float, ...], lowest: float, strict: bool) -> None:
+    """Every number of ``value`` is >= ``lowest`` (> if ``strict``)."""
+    for number in value if isinstance(value, tuple) else (value,):
+        if number < lowest or (strict and number == lowest):
+            relation = ">" if strict else ">="
+            raise f.error(key, f"holds {number!r}", f"numbers {relation} {lowest:g}")

@@ -10,6 +10,7 @@ it against the FMUs' model descriptions (:func:`~ppc_cosim.cosim.scenario.plan_r
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ __all__ = [
     "RunPlan",
     "SweepRun",
     "experiment_grid",
+    "resolved_path",
     "varied_instance",
 ]
 
@@ -54,12 +56,21 @@ class Experiment:
 
 def experiment_grid(start: float, stop: float, step: float, where: str) -> Experiment:
     """The grid from start to stop (s) in steps of ``step`` (s); ScenarioError (prefixed ``where``)
-    unless step > 0 and stop - start is a whole number (>= 1) of steps."""
+    unless the three are finite, step > 0 and above the times' floating-point resolution
+    (t + step != t at start and stop), and stop - start is a whole number (>= 1) of steps."""
+    for key, value in (("start", start), ("stop", stop), ("step", step)):
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where}: {key} = {value!r}; expected a finite number of seconds")
     if step <= 0.0:
         raise ScenarioError(f"{where}: step = {step!r}; expected a communication step > 0 s")
     span = stop - start
     if span <= 0.0:
         raise ScenarioError(f"{where}: stop = {stop!r} is not after start = {start!r}; expected stop > start")
+    if start + step == start or stop + step == stop or not math.isfinite(span):
+        raise ScenarioError(
+            f"{where}: step = {step!r} is below the resolution of the times from {start!r} to {stop!r} s "
+            f"(t + step == t); expected a step above {math.ulp(max(abs(start), abs(stop))):.3g} s"
+        )
     steps = round(span / step)
     if steps < 1 or abs(steps * step - span) > 1e-9 * max(1.0, abs(span)):
         raise ScenarioError(
@@ -223,6 +234,8 @@ class Scenario:
     record: tuple[tuple[str, tuple[str, ...]], ...]
     metrics: MetricsSpec
     sweep: SweepSpec | None = None
+    metrics_given: tuple[str, ...] = ()
+    """The [metrics] settings the file gives (the others are MetricsSpec's defaults)."""
 
     def instance(self, name: str) -> InstanceSpec:
         """The instance called ``name``."""
@@ -256,15 +269,41 @@ class Scenario:
             scenario = replace(scenario, algorithm=algorithm)
         if stop is not None:
             e = scenario.experiment
+            if not math.isfinite(stop):
+                raise ScenarioError(f"{scenario.path}: --stop {stop!r}: expected a finite stop time in s")
             experiment = experiment_grid(e.start, float(stop), e.step, f"{scenario.path}: --stop")
             scenario = replace(scenario, experiment=experiment)
         if fmu_dir is not None:
-            folder = Path(fmu_dir).resolve()
+            folder = _fmu_folder(fmu_dir)
             instances = tuple(
                 replace(i, fmus=tuple(folder / f.name for f in i.fmus)) for i in scenario.instances
             )
             scenario = replace(scenario, instances=instances)
         return scenario
+
+
+def resolved_path(path: Path) -> Path:
+    """``path`` absolute, its symbolic links resolved; ValueError (a phrase for a message) for a link
+    loop or a NUL character."""
+    try:
+        return path.resolve()
+    except RuntimeError:  # Python 3.11: "Symlink loop from ..."
+        raise ValueError("is a symbolic link loop") from None
+    except ValueError:
+        raise ValueError("holds a NUL character") from None
+    except OSError as exc:  # ELOOP from later Pythons
+        raise ValueError(f"cannot be resolved ({exc.strerror})") from None
+
+
+def _fmu_folder(fmu_dir: str | Path) -> Path:
+    """The --fmus folder, resolved (it may not exist yet: the paper command builds into it)."""
+    try:
+        folder = resolved_path(Path(fmu_dir))
+    except ValueError as exc:
+        raise ScenarioError(f"--fmus {str(fmu_dir)!r} {exc}; expected a folder of FMU files") from None
+    if folder.exists() and not folder.is_dir():
+        raise ScenarioError(f"--fmus {str(fmu_dir)!r} is not a folder; expected a folder of FMU files")
+    return folder
 
 
 # --- the resolved runs ----------------------------------------------------------------
@@ -275,7 +314,8 @@ class InstancePlan:
     ``inputs``: the connected inputs (set by the master before each step);
     ``reads``: the variables read after each step (every output, then the
     recorded inputs); ``start_values``: (variable, value) set in
-    initialisation mode.
+    initialisation mode; ``start_keys``: (variable name, the scenario key
+    that gave its start value), for the message of an FMU refusing it.
     """
 
     name: str
@@ -285,6 +325,7 @@ class InstancePlan:
     start_values: tuple[tuple[FmuVariable, Any], ...]
     inputs: tuple[FmuVariable, ...]
     reads: tuple[FmuVariable, ...]
+    start_keys: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -8,18 +8,20 @@ recorded columns; the result is one :class:`~.model.RunPlan` per run.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from ...errors import FMUFileError, ScenarioError
 from ..fmu_loader import FmuInfo, FmuVariable
-from .file_reader import FileReader
+from .file_reader import FileReader, one_line
 from .model import InstancePlan, InstanceSpec, RunPlan, Scenario
 from .variables import ModelDescriptions, causality, check_takes_start, expand, per_element, typed_value
 
 __all__ = ["plan_runs", "resolve_runs"]
 
-_StartValues = list[tuple[FmuVariable, Any]]
+_StartValues = list[tuple[FmuVariable, Any, str]]
+"""(variable, start value, the scenario key that set it)."""
 
 
 class _Link(NamedTuple):
@@ -50,6 +52,7 @@ def _resolve_run(
     links, targets = _links(f, scenario, infos)
     starts = _all_start_values(f, scenario, name, infos, targets)
     recorded = _recorded(f, scenario, infos)
+    _check_metric_sizes(f, scenario, recorded)
     plans, offsets = _instance_plans(scenario, infos, starts, links, recorded)
     index = {spec.name: i for i, spec in enumerate(scenario.instances)}
     sources = tuple(
@@ -83,7 +86,7 @@ def _read_descriptions(
         try:
             infos[spec.name] = descriptions.read(files[spec.name])
         except FMUFileError as exc:
-            raise ScenarioError(f"{f.path}: instances.{spec.name}.fmu: {exc}") from None
+            raise ScenarioError(f"{f.path}: instances.{spec.name}.fmu: {one_line(str(exc))}") from None
     return infos
 
 
@@ -159,10 +162,10 @@ def _all_start_values(
     """{instance: its start values in the run ``run``}; none may be for a connected input."""
     starts = {spec.name: _start_values(f, spec, run, infos[spec.name]) for spec in scenario.instances}
     for spec in scenario.instances:
-        for var, _ in starts[spec.name]:
+        for var, _, key in starts[spec.name]:
             if (spec.name, var.name) in targets:
                 raise f.error(
-                    f"instances.{spec.name}.start.{var.name}",
+                    key,
                     f"{spec.name}.{var.name} is also fed by {targets[(spec.name, var.name)]}",
                     "a start value only for an unconnected input (the connection overrides it)",
                 )
@@ -185,7 +188,7 @@ def _start_values(f: FileReader, spec: InstanceSpec, run: str, info: FmuInfo) ->
                     "one start value per variable",
                 )
             seen[var.name] = key
-            result.append((var, item))
+            result.append((var, item, key))
     return result
 
 
@@ -225,6 +228,38 @@ def _record_list(
     return chosen
 
 
+# --- the metrics' vectors -------------------------------------------------------------
+def _joints(scenario: Scenario, recorded: dict[str, list[FmuVariable]]) -> int:
+    """The joints the metrics see: the recorded plant.q[i] if as many reference.q_ref[i] are (else 0)."""
+    spec = scenario.metrics
+
+    def size(instance: str | None, name: str) -> int:
+        pattern = re.compile(rf"{name}\[\d+\]")
+        return sum(1 for v in recorded.get(instance or "", []) if pattern.fullmatch(v.name))
+
+    q = size(spec.plant, "q")
+    return q if q == size(spec.reference, "q_ref") else 0
+
+
+def _check_metric_sizes(f: FileReader, scenario: Scenario, recorded: dict[str, list[FmuVariable]]) -> None:
+    """The [metrics] vectors the file gives have one value per joint (psi_inf, convergence_threshold: or
+    one for all), so the metrics of a finished run cannot fail on them."""
+    joints = _joints(scenario, recorded)
+    spec = scenario.metrics
+    if not joints:
+        return
+    for key in ("psi0", "psi_inf", "convergence_threshold"):
+        value = getattr(spec, key)
+        sizes = (joints,) if key == "psi0" else (1, joints)
+        if key in scenario.metrics_given and isinstance(value, tuple) and len(value) not in sizes:
+            expected = f"{joints} values (one per joint)" + ("" if key == "psi0" else " or one for all")
+            raise f.error(
+                f"metrics.{key}",
+                f"{len(value)} value(s) for the {joints} joints of {spec.plant}.q",
+                expected,
+            )
+
+
 def _instance_plans(
     scenario: Scenario,
     infos: dict[str, FmuInfo],
@@ -251,9 +286,10 @@ def _instance_plans(
                 fmu=info.path,
                 model_identifier=info.model_identifier,
                 guid=info.guid,
-                start_values=tuple(starts[spec.name]),
+                start_values=tuple((var, value) for var, value, _ in starts[spec.name]),
                 inputs=tuple(link.input for link in links if link.target == spec.name),
                 reads=tuple(reads),
+                start_keys=tuple((var.name, key) for var, _, key in starts[spec.name]),
             )
         )
     return plans, offsets

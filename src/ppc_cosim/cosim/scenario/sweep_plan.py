@@ -7,12 +7,13 @@ Every swept variable is checked in the FMU of every swept run, then each
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
 from ...errors import ScenarioError
 from ..fmu_loader import FmuInfo, FmuVariable
-from .file_reader import FileReader, describe
+from .file_reader import FileReader, describe, is_finite_number
 from .model import InstancePlan, RunPlan, Scenario, SweepParameter, SweepRun, SweepSpec
 from .resolve import resolve_runs
 from .variables import ModelDescriptions, check_takes_start, expand, per_element, typed_value
@@ -168,8 +169,22 @@ def _element_values(f: FileReader, p: SweepParameter, key: str, item: Any, eleme
         elif isinstance(value, bool) or not isinstance(value, int | float):
             raise f.error(key, f"the scale factor is {describe(value)}", "a number")
         else:
-            result.append(float(value) * base_value)
+            result.append(_scaled(f, key, p, var, value, base_value))
     return result
+
+
+def _scaled(
+    f: FileReader, key: str, p: SweepParameter, var: FmuVariable, factor: float, base: float
+) -> float:
+    """factor * base, the start value of a scaled element; ScenarioError unless it is a finite number."""
+    scaled = float(factor) * base if is_finite_number(factor) else math.nan
+    if not math.isfinite(scaled):
+        raise f.error(
+            key,
+            f"the scale factor {describe(factor)} times {p.instance}.{var.name} = {base!r} is {scaled!r}",
+            "a finite scale factor and product",
+        )
+    return scaled
 
 
 def _swept_plan(
@@ -185,12 +200,13 @@ def _swept_plan(
     for p, item, (index, elements) in zip(spec.parameters, point, resolved, strict=True):
         values = _element_values(f, p, p.key, item, elements)
         swept = [(var, value) for (var, _), value in zip(elements, values, strict=True)]
-        instances[index] = _with_start_values(instances[index], swept)
+        instances[index] = _with_start_values(instances[index], swept, p.key)
     return replace(plan, name=name, instances=tuple(instances))
 
 
-def _with_start_values(inst: InstancePlan, values: list[tuple[FmuVariable, Any]]) -> InstancePlan:
-    """``inst`` with these start values: each replaces the variable's own, or is appended."""
+def _with_start_values(inst: InstancePlan, values: list[tuple[FmuVariable, Any]], key: str) -> InstancePlan:
+    """``inst`` with these start values (set by the scenario key ``key``): each replaces the variable's
+    own, or is appended."""
     start = list(inst.start_values)
     position = {var.name: k for k, (var, _) in enumerate(start)}
     for var, value in values:
@@ -198,4 +214,8 @@ def _with_start_values(inst: InstancePlan, values: list[tuple[FmuVariable, Any]]
             start[position[var.name]] = (var, value)
         else:
             start.append((var, value))
-    return replace(inst, start_values=tuple(start))
+    swept = {var.name for var, _ in values}
+    keys = tuple((n, k) for n, k in inst.start_keys if n not in swept) + tuple(
+        (n, key) for n in sorted(swept)
+    )
+    return replace(inst, start_values=tuple(start), start_keys=keys)

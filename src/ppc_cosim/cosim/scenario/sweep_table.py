@@ -8,9 +8,10 @@ checked against the FMUs later (:mod:`.sweep_plan`).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from .file_reader import FileReader, describe
+from .file_reader import FileReader, describe, shorten
 from .model import SweepParameter, SweepSpec
 
 __all__ = ["SWEEP_MODES", "read_sweep"]
@@ -21,7 +22,10 @@ SWEEP_MODES = ("grid", "monte-carlo")
 """Sweep modes; the first is the default."""
 SWEEP_APPLY = ("value", "scale")
 SWEEP_VALUE_KEYS = ("values", "linspace", "uniform", "normal")
-_SWEEP_RESERVED = ("point", "run", "status", "message")
+LABEL_RULE = (
+    "a column name of 1 to 100 printable characters, no comma or double quote, no space at either end"
+)
+"""What a sweep.csv label may be."""
 
 
 def read_sweep(f: FileReader, value: Any, names: list[str], run_names: list[str]) -> SweepSpec:
@@ -77,15 +81,37 @@ def _parameters(f: FileReader, value: dict, names: list[str], mode: str) -> tupl
     labels: dict[str, str] = {}
     for target, spec in table.items():
         parameter = _parameter(f, target, spec, names, mode)
-        label = parameter.label
-        if label in labels or label in _SWEEP_RESERVED:
-            where = f"the label of {labels[label]}" if label in labels else "a column of sweep.csv"
-            raise f.error(
-                f"{parameter.key}.label", f"{label!r} is {where}", "a distinct column name (label = ...)"
-            )
-        labels[label] = parameter.key
+        _check_label(f, parameter, "label" in spec, labels)
+        labels[parameter.label] = parameter.key
         parameters.append(parameter)
     return tuple(parameters)
+
+
+def _check_label(f: FileReader, parameter: SweepParameter, given: bool, labels: dict[str, str]) -> None:
+    """The parameter's sweep.csv label: a column name (:data:`LABEL_RULE`) distinct from the other
+    columns and from the earlier ``labels`` {label: key}, also as a figure's file name (rms_vs_LABEL.png)."""
+    from ..sweep.figures import safe_name
+    from ..sweep.table import sweep_columns
+
+    label = parameter.label
+    key = f"{parameter.key}.label" if given else parameter.key
+    what = "the label" if given else "the label (the target, as no label is given)"
+    bad = (
+        len(label) > 100 or label != label.strip() or not label.isprintable() or any(c in label for c in ',"')
+    )
+    if bad:
+        raise f.error(key, f"{what} {shorten(label)} is not a column name", LABEL_RULE)
+    files = {safe_name(other): other_key for other, other_key in labels.items()}
+    if label in labels or label in sweep_columns([]):
+        where = f"the label of {labels[label]}" if label in labels else "a column of sweep.csv"
+        raise f.error(key, f"{what} {label!r} is {where}", "a distinct column name (label = ...)")
+    if safe_name(label) in files:
+        raise f.error(
+            key,
+            f"{what} {label!r} gives the figure rms_vs_{safe_name(label)}.png, as the label of "
+            f"{files[safe_name(label)]} does",
+            "labels that differ in their letters, digits, '-', '_' or '.'",
+        )
 
 
 def _parameter(f: FileReader, target: str, spec: Any, names: list[str], mode: str) -> SweepParameter:
@@ -154,6 +180,8 @@ def _distribution(f: FileReader, kind: str, raw: Any, key: str) -> tuple[str, fl
     b = f.number(raw[1], f"{key}[1]")
     if kind == "uniform" and not a < b:
         raise f.error(key, f"[{a:g}, {b:g}] is empty", "[low, high] with low < high")
+    if kind == "uniform" and not math.isfinite(b - a):
+        raise f.error(key, f"[{a:g}, {b:g}] is wider than a float", "[low, high] with a finite high - low")
     if kind == "normal" and not b > 0.0:
         raise f.error(f"{key}[1]", f"is {b:g}", "a standard deviation > 0")
     return (kind, a, b)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..fmu_loader import FmuInfo, FmuVariable, read_fmu_description
-from .file_reader import FileReader, describe
+from .file_reader import FileReader, describe, is_finite_number
 
 __all__ = [
     "ModelDescriptions",
@@ -25,9 +25,13 @@ __all__ = [
     "check_takes_start",
     "typed_value",
     "per_element",
+    "FMI_INTEGER_MIN",
+    "FMI_INTEGER_MAX",
 ]
 
-_ELEMENT = re.compile(r"^(.*)\[(\d+)\]$")
+_ELEMENT = re.compile(r"(.*)\[(\d+)\]")
+FMI_INTEGER_MIN, FMI_INTEGER_MAX = -(2**31), 2**31 - 1
+"""The range of fmi2Integer (a C int of 32 bits)."""
 _PYTHON_TYPES = {
     "Real": ((int, float), "a number"),
     "Integer": ((int,), "an integer"),
@@ -54,7 +58,7 @@ def _base_names(info: FmuInfo) -> list[str]:
     """The variable names with vector elements ``name[i]`` folded into ``name``, in FMU order."""
     names = []
     for v in info.variables:
-        match = _ELEMENT.match(v.name)
+        match = _ELEMENT.fullmatch(v.name)
         base = match.group(1) if match else v.name
         if base not in names:
             names.append(base)
@@ -66,9 +70,9 @@ def expand(f: FileReader, info: FmuInfo, variable: str, key: str, instance: str)
     by_name = info.by_name()
     if variable in by_name:
         return [by_name[variable]]
-    pattern = re.compile(rf"^{re.escape(variable)}\[(\d+)\]$")
+    pattern = re.compile(rf"{re.escape(variable)}\[(\d+)\]")
     elements = sorted(
-        ((int(m.group(1)), v) for v in info.variables if (m := pattern.match(v.name))), key=lambda p: p[0]
+        ((int(m.group(1)), v) for v in info.variables if (m := pattern.fullmatch(v.name))), key=lambda p: p[0]
     )
     if elements:
         return [v for _, v in elements]
@@ -100,12 +104,28 @@ def check_takes_start(f: FileReader, key: str, instance: str, var: FmuVariable) 
 
 
 def typed_value(f: FileReader, key: str, instance: str, var: FmuVariable, value: Any) -> Any:
-    """``value`` if it fits the variable's type (a float for a Real; a boolean is no number)."""
+    """``value`` if it fits the variable's type and range: a finite float for a Real, an integer of 32
+    bits (fmi2Integer) for an Integer or Enumeration, a string without NUL (a C string) for a String;
+    a boolean is no number."""
     types, text = _PYTHON_TYPES.get(var.type, ((), var.type))
     ok = isinstance(value, types) and (var.type == "Boolean" or not isinstance(value, bool))
     if not ok:
         raise f.error(key, f"{instance}.{var.name} is {var.type}, the value is {describe(value)}", text)
+    problem = _out_of_range(var.type, value)
+    if problem:
+        raise f.error(key, f"{instance}.{var.name} is {var.type}, the value is {describe(value)}", problem)
     return float(value) if var.type == "Real" else value
+
+
+def _out_of_range(kind: str, value: Any) -> str:
+    """What a value of the FMI type ``kind`` should be, if ``value`` is out of its range ("" if in)."""
+    if kind == "Real" and not is_finite_number(value):
+        return "a finite number"
+    if kind in ("Integer", "Enumeration") and not FMI_INTEGER_MIN <= value <= FMI_INTEGER_MAX:
+        return f"an integer from {FMI_INTEGER_MIN} to {FMI_INTEGER_MAX} (fmi2Integer has 32 bits)"
+    if kind == "String" and "\0" in value:
+        return "a string without NUL characters (FMI passes C strings)"
+    return ""
 
 
 def per_element(f: FileReader, key: str, value: Any, count: int, name: str) -> tuple[Any, ...]:
