@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from ..cosim.scenario import ALGORITHMS
 
@@ -41,6 +42,39 @@ def add_scenario_options(parser: argparse.ArgumentParser) -> None:
         default="fmpy",
         help=f"co-simulation engine: {' or '.join(sorted(ENGINES))} (default: fmpy)",
     )
+
+
+def add_cluster_options(parser: argparse.ArgumentParser, task: str = "task") -> None:
+    """--workers or --scheduler (one of them), --retries: where a command's Dask tasks run."""
+    from ..cosim.sweep import DEFAULT_RETRIES
+
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument(
+        "--workers", type=int, metavar="N", help="LocalCluster worker processes (default: the cores)"
+    )
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="address of an existing Dask scheduler (default: a LocalCluster on this machine)",
+    )
+    parser.add_argument(
+        "--retries",
+        type=int,
+        default=DEFAULT_RETRIES,
+        metavar="N",
+        help=f"Dask retries of a {task} whose worker died or that raised (default: {DEFAULT_RETRIES})",
+    )
+
+
+def cluster_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of the cluster options and --engine, --no-figures for run_sweep/run_tune."""
+    return {
+        "scheduler": args.scheduler,
+        "workers": args.workers,
+        "engine": args.engine,
+        "retries": args.retries,
+        "figures": not args.no_figures,
+    }
 
 
 def run(args: argparse.Namespace) -> int:

@@ -28,27 +28,12 @@ HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) o
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cosim.sweep import DEFAULT_RETRIES
-    from .run import add_scenario_options
+    from .run import add_cluster_options, add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [sweep] table")
     add_scenario_options(parser)
-    parser.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="address of an existing Dask scheduler (default: a LocalCluster on this machine)",
-    )
-    parser.add_argument(
-        "--workers", type=int, metavar="N", help="LocalCluster worker processes (default: the cores)"
-    )
+    add_cluster_options(parser)
     parser.add_argument("--csv", action="store_true", help="also write every run's CSV into OUT/runs")
-    parser.add_argument(
-        "--retries",
-        type=int,
-        default=DEFAULT_RETRIES,
-        metavar="N",
-        help=f"Dask retries of a task whose worker died or that raised (default: {DEFAULT_RETRIES})",
-    )
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     parser.add_argument(
         "--replot",
@@ -62,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
     from ..cosim.sweep import format_sweep_tables, run_sweep
+    from .run import cluster_settings
 
     _check_options(args)
     scenario = load_scenario(args.scenario).with_options(
@@ -74,16 +60,7 @@ def run(args: argparse.Namespace) -> int:
         return _replot(scenario, out)
     engine_named(args.engine)  # an unknown engine is refused before anything is built or started
     build_missing_fmus([scenario])
-    result = run_sweep(
-        scenario,
-        out,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        keep_csv=args.csv,
-        engine=args.engine,
-        retries=args.retries,
-        figures=not args.no_figures,
-    )
+    result = run_sweep(scenario, out, keep_csv=args.csv, **cluster_settings(args))
     print(format_sweep_tables(result.rows, result.spec))
     print()
     where = f"Dask cluster at {args.scheduler}" if args.scheduler else "a LocalCluster"

@@ -23,8 +23,7 @@ HELP = "tune every controller's gains with the same budget and limits (the scena
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cosim.sweep import DEFAULT_RETRIES
-    from .run import add_scenario_options
+    from .run import add_cluster_options, add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [tune] table")
     add_scenario_options(parser)
@@ -33,22 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, metavar="K", help="the studies' seed (default: the table's)")
     parser.add_argument("--resume", action="store_true", help="continue the study in OUT (its study.journal)")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument(
-        "--workers", type=int, metavar="N", help="LocalCluster worker processes (default: the cores)"
-    )
-    where.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        help="address of an existing Dask scheduler (default: a LocalCluster)",
-    )
-    parser.add_argument(
-        "--retries",
-        type=int,
-        default=DEFAULT_RETRIES,
-        metavar="N",
-        help=f"Dask retries of a trial whose worker died or that raised (default: {DEFAULT_RETRIES})",
-    )
+    add_cluster_options(parser, task="trial")
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
 
 
@@ -60,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario
     from ..cosim.tune import format_tune_summary, read_tune, run_tune
     from ..errors import PpcCosimError
+    from .run import cluster_settings
 
     if args.retries < 0:
         raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
@@ -76,18 +61,7 @@ def run(args: argparse.Namespace) -> int:
     engine_named(args.engine)
     out = Path(args.out) if args.out else Path("results") / f"{scenario.name}_tune"
     build_missing_fmus([scenario])
-    result = run_tune(
-        scenario,
-        spec,
-        out,
-        trials=args.trials,
-        resume=args.resume,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        engine=args.engine,
-        retries=args.retries,
-        figures=not args.no_figures,
-    )
+    result = run_tune(scenario, spec, out, trials=args.trials, resume=args.resume, **cluster_settings(args))
     labels = {r.run: r.labels for r in spec.runs}
     print(format_tune_summary(result.rows, spec, labels, result.limits))
     print()
