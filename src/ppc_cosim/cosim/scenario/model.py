@@ -18,23 +18,6 @@ from typing import Any
 from ...errors import ScenarioError
 from ..fmu_loader import FmuVariable
 
-__all__ = [
-    "ALGORITHMS",
-    "Experiment",
-    "InstanceSpec",
-    "ConnectionSpec",
-    "MetricsSpec",
-    "SweepParameter",
-    "SweepSpec",
-    "Scenario",
-    "InstancePlan",
-    "RunPlan",
-    "SweepRun",
-    "experiment_grid",
-    "resolved_path",
-    "varied_instance",
-]
-
 ALGORITHMS = ("gauss-seidel", "jacobi")
 """Master algorithms; the first is the default."""
 
