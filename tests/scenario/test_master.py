@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -183,7 +184,7 @@ def test_csv_has_the_contract_columns_and_reads_in_pandas_and_fmpy(paper_like_te
 
 
 def test_crash_leaves_only_the_part_file(tiny_loop_text, write_scenario, tmp_path, monkeypatch):
-    """An engine that crashes (not an FMU failure) leaves NAME.csv.part, never NAME.csv."""
+    """An engine that crashes (not an FMU failure) leaves NAME.csv.PID-XXXXXX.part, never NAME.csv."""
     from ppc_cosim.cosim import runner
 
     def crashing(plan, recorder, progress):
@@ -194,8 +195,9 @@ def test_crash_leaves_only_the_part_file(tiny_loop_text, write_scenario, tmp_pat
     (plan,) = plan_runs(load_scenario(write_scenario(tiny_loop_text("jacobi"))))
     with pytest.raises(RuntimeError, match="simulated crash"):
         run_one(plan, tmp_path / "out", engine="crashing")
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["tiny.csv.part"]
-    assert len((tmp_path / "out" / "tiny.csv.part").read_text().splitlines()) == 4
+    (part,) = (tmp_path / "out").iterdir()
+    assert re.fullmatch(rf"tiny\.csv\.{os.getpid()}-[0-9a-f]{{6}}\.part", part.name)
+    assert len(part.read_text().splitlines()) == 4
 
 
 def test_sigint_flushes_rows_and_exits_130(tiny_dir, tiny_scenario_text, write_scenario, tmp_path):
@@ -204,9 +206,10 @@ def test_sigint_flushes_rows_and_exits_130(tiny_dir, tiny_scenario_text, write_s
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "ppc_cosim.cli", "run", str(write_scenario(text)), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    part = out / "long.csv.part"
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (part.exists() and part.stat().st_size > 10_000):
+    while time.monotonic() < deadline and not any(
+        p.stat().st_size > 10_000 for p in out.glob("long.csv.*.part") if p.exists()
+    ):
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)

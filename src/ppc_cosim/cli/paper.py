@@ -7,7 +7,10 @@ TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 measured ones. Missing FMUs are built first. The eight runs go to --jobs
 processes (default: the number of cores), each the same call as a sequential
 run, so the results are identical; a scenario's figures are drawn as soon as
-its last run ends, while the other scenario's runs go on.
+its last run ends, while the other scenario's runs go on. The two folders are locked while the
+command runs (a second command into them is refused). On Ctrl-C or SIGTERM the runs going end as
+``interrupted``, no further run starts, both summary.csv files list every run (``interrupted`` for
+those that did not complete) and the exit status is 130.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from ..errors import ScenarioError
 
 if TYPE_CHECKING:
     from ..cosim.runner import RunResult
-    from ..cosim.scenario import Scenario
+    from ..cosim.scenario import RunPlan, Scenario
 
 NAME = "paper"
 HELP = "run the paper's comparison (Table 4) with the Euler and the RK4 plant"
@@ -68,59 +71,100 @@ def draw_figures(results: Sequence[RunResult], out_dir: Path, scenario: Scenario
 def run(args: argparse.Namespace) -> int:
     import os
 
-    from ..cosim.results import format_table4, write_summary
-    from ..cosim.runner import build_missing_fmus, run_jobs_parallel, run_plans
+    from ..cosim.interrupts import command_signals
+    from ..cosim.output_dir import locked_output
+    from ..cosim.runner import build_missing_fmus, check_limits
     from ..cosim.scenario import load_scenario, plan_runs
 
     folder = scenarios_dir()
     scenarios = [load_scenario(folder / name).with_options(fmu_dir=args.fmus) for name in SCENARIO_FILES]
     build_missing_fmus(scenarios)
     plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
+    for plan in (p for runs in plans for p in runs):
+        check_limits(plan)
     out = Path(args.out)
     targets = [out, out / "rk4"]
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise ScenarioError(f"--jobs = {jobs} is invalid: expected an integer >= 1")
     figures: dict[int, list[Path]] = {}
-    if jobs > 1:  # all eight runs share one pool, so both cores stay busy
-        pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
-        owner = [k for k, runs in enumerate(plans) for _ in runs]
-        remaining = [len(runs) for runs in plans]
-        finished: dict[int, RunResult] = {}
-
-        def scenario_done(index: int, result: RunResult) -> None:
-            """Summary and figures of a scenario as soon as its last run ends (the other runs go on)."""
-            finished[index] = result
-            k = owner[index]
-            remaining[k] -= 1
-            if remaining[k] == 0:
-                chunk = [finished[i] for i, o in enumerate(owner) if o == k]
-                write_summary(targets[k] / "summary.csv", [r.summary for r in chunk])
-                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k])
-
-        flat = run_jobs_parallel(pairs, jobs, label="paper", on_result=scenario_done)
-        per_scenario = [[r for r, o in zip(flat, owner, strict=True) if o == k] for k in range(len(plans))]
-    else:
-        per_scenario = [
-            run_plans(runs, target, label=scenario.name)
-            for scenario, runs, target in zip(scenarios, plans, targets, strict=True)
-        ]
     tables = []
     failed = []
-    for k, (scenario, results, target) in enumerate(zip(scenarios, per_scenario, targets, strict=True)):
-        drawn = figures[k] if k in figures else draw_figures(results, target / "figures", scenario)
-        print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(drawn)} figures in figures/")
-        tables.append(
-            format_table4(
-                [r.summary for r in results],
-                f"Table 4 ({scenario.path.name}: {scenario.description or scenario.name})\n"
-                f"RMS end-effector error over {scenario.metrics.window[0]:g}-{scenario.metrics.window[1]:g} s"
-                " (paper eq. 34), m",
-            )
-        )
-        failed += [r for r in results if not r.ok]
+    with command_signals(), locked_output(*targets):
+        if jobs > 1:
+            per_scenario = _run_parallel(scenarios, plans, targets, jobs, figures)
+        else:
+            per_scenario = _run_sequential(scenarios, plans, targets)
+        for k, (scenario, results, target) in enumerate(zip(scenarios, per_scenario, targets, strict=True)):
+            drawn = figures[k] if k in figures else draw_figures(results, target / "figures", scenario)
+            print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(drawn)} figures in figures/")
+            tables.append(_table4(scenario, results))
+            failed += [r for r in results if not r.ok]
     print()
     print("\n\n".join(tables))
     for r in failed:
         print(f"ppc-cosim paper: {r.message}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def _table4(scenario: Scenario, results: Sequence[RunResult]) -> str:
+    """Table 4 of one scenario's results, with its title."""
+    from ..cosim.results import format_table4
+
+    window = scenario.metrics.window
+    return format_table4(
+        [r.summary for r in results],
+        f"Table 4 ({scenario.path.name}: {scenario.description or scenario.name})\n"
+        f"RMS end-effector error over {window[0]:g}-{window[1]:g} s (paper eq. 34), m",
+    )
+
+
+def _run_parallel(
+    scenarios: list[Scenario],
+    plans: list[list[RunPlan]],
+    targets: list[Path],
+    jobs: int,
+    figures: dict[int, list[Path]],
+) -> list[list[RunResult]]:
+    """All runs in one pool of ``jobs`` processes (so both cores stay busy); each scenario's summary
+    and figures as soon as its last run ends, while the other runs go on (no figures once
+    interrupted). On Ctrl-C both summaries are written, and KeyboardInterrupt propagates."""
+    from ..cosim.results import write_summary
+    from ..cosim.runner import run_jobs_parallel
+
+    pairs = [(plan, target) for runs, target in zip(plans, targets, strict=True) for plan in runs]
+    owner = [k for k, runs in enumerate(plans) for _ in runs]
+    remaining = [len(runs) for runs in plans]
+    finished: dict[int, RunResult] = {}
+
+    def scenario_done(index: int, result: RunResult) -> None:
+        finished[index] = result
+        k = owner[index]
+        remaining[k] -= 1
+        if remaining[k] == 0:
+            chunk = [finished[i] for i, o in enumerate(owner) if o == k]
+            write_summary(targets[k] / "summary.csv", [r.summary for r in chunk])
+            if all(r.status != "interrupted" for r in chunk):
+                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k])
+
+    flat = run_jobs_parallel(pairs, jobs, label="paper", on_result=scenario_done)
+    return [[r for r, o in zip(flat, owner, strict=True) if o == k] for k in range(len(plans))]
+
+
+def _run_sequential(
+    scenarios: list[Scenario], plans: list[list[RunPlan]], targets: list[Path]
+) -> list[list[RunResult]]:
+    """The scenarios one after the other; on Ctrl-C the scenarios not started get a summary of
+    ``interrupted`` rows too, and KeyboardInterrupt propagates."""
+    from ..cosim.results import write_summary
+    from ..cosim.runner import not_started, run_plans
+
+    done: list[list[RunResult]] = []
+    try:
+        for scenario, runs, target in zip(scenarios, plans, targets, strict=True):
+            done.append(run_plans(runs, target, label=scenario.name))
+    except KeyboardInterrupt:
+        for runs, target in zip(plans[len(done) + 1 :], targets[len(done) + 1 :], strict=True):
+            write_summary(target / "summary.csv", [not_started(plan).summary for plan in runs])
+        raise
+    return done

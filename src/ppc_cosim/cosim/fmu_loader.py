@@ -16,7 +16,6 @@ import os
 import shutil
 import stat
 import sys
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
@@ -26,6 +25,9 @@ from xml.etree import ElementTree
 from ..errors import FMUFileError
 from ..fmi import STDERR_SWITCH
 from .build import ENTRY_MARKER, GUID_RESOURCE
+from .interrupts import STATE as _INTERRUPTS
+from .limits import MAX_FMU_BYTES, MAX_XML_BYTES, LimitError
+from .workdir import extraction_dir
 
 if TYPE_CHECKING:
     from fmpy.fmi2 import fmi2CallbackFunctions
@@ -88,12 +90,14 @@ def _unsafe_entry(name: str, mode: int) -> str | None:
 
 
 def _check_archive(path: Path) -> list[str]:
-    """The archive's entry names, after refusing entries that would escape the extraction folder."""
+    """The archive's entry names, after refusing entries that would escape the extraction folder and
+    an archive beyond the limits on its extracted size and its modelDescription.xml's (:mod:`.limits`)."""
     try:
         with zipfile.ZipFile(path) as archive:
             infos = archive.infolist()
     except (zipfile.BadZipFile, OSError) as exc:
         raise FMUFileError(f"{path}: not an FMU (not a readable zip archive: {exc})") from None
+    _check_sizes(path, infos)
     for info in infos:
         reason = _unsafe_entry(info.filename, info.external_attr >> 16)
         if reason:
@@ -105,6 +109,18 @@ def _check_archive(path: Path) -> list[str]:
     if "modelDescription.xml" not in names:
         raise FMUFileError(f"{path}: not an FMU (no modelDescription.xml at the top of the archive)")
     return names
+
+
+def _check_sizes(path: Path, infos: list[zipfile.ZipInfo]) -> None:
+    """FMUFileError (one line) if the files would take more than MAX_FMU_BYTES once extracted, or
+    modelDescription.xml more than MAX_XML_BYTES (the sizes the archive declares, which zipfile
+    enforces while extracting)."""
+    try:
+        MAX_FMU_BYTES.check(sum(info.file_size for info in infos), f"{path}: refused before extracting")
+        xml = sum(info.file_size for info in infos if info.filename == "modelDescription.xml")
+        MAX_XML_BYTES.check(xml, f"{path}: modelDescription.xml refused before reading it")
+    except LimitError as exc:
+        raise FMUFileError(str(exc)) from None
 
 
 def _check_kind(path: Path) -> None:
@@ -196,7 +212,9 @@ class LoadedFMU:
 
     ``log`` collects every message; messages with a status of at least
     ``echo_level`` (default WARNING) are also written to ``stream`` (None:
-    the current ``sys.stderr``; ``echo_level`` above 5 silences the echo).
+    the current ``sys.stderr``; ``echo_level`` above 5 silences the echo), except after a second
+    Ctrl-C (the FMU's report of the KeyboardInterrupt raised in its code). The FMU is extracted into
+    a folder of :func:`~ppc_cosim.cosim.workdir.extraction_dir`.
     """
 
     def __init__(
@@ -211,7 +229,7 @@ class LoadedFMU:
         self.stream = stream
         self.echo_level = echo_level
         self.worst_status = 0
-        self._unzip_dir = Path(tempfile.mkdtemp(prefix=f"ppc_cosim_{instance_name}_"))
+        self._unzip_dir = extraction_dir()  # a path pythonfmu can read (see .workdir)
         self._key, self._callbacks = _make_callbacks(self)
         try:
             extract(info.path, self._unzip_dir)
@@ -248,7 +266,7 @@ class LoadedFMU:
     def _on_message(self, status: int, category: str, message: str) -> None:
         record = LogRecord(self.instance_name, status, category, message)
         self.log.append(record)
-        if status >= self.echo_level:
+        if status >= self.echo_level and not _INTERRUPTS.abort:  # not what the second Ctrl-C caused
             print(str(record), file=self.stream or sys.stderr, flush=True)
 
     def error_message(self, since: int = 0) -> str:

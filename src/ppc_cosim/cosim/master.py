@@ -16,23 +16,22 @@ ends the run: the rows up to that point are kept, every FMU is ended as FMI
 2.0 allows (terminated and freed; after an error only freed; after a fatal
 status left alone), and the outcome says which FMU failed, in which call, and
 what it logged, in its message and as fields (:class:`~ppc_cosim.cosim.outcome.Failure`).
-See docs/scenarios.md.
+The rows go to the recorder every CHUNK steps from a buffer of CHUNK + 1 rows, so the master's memory
+does not grow with the run. A Ctrl-C or SIGTERM ends the run as ``interrupted`` (at the next chunk; a
+second Ctrl-C at once, :mod:`.interrupts`). See docs/scenarios.md.
 """
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
-import signal
-import threading
 import time as _time
-from collections.abc import Iterator
-from types import FrameType
 
 import numpy as np
 
 from .fmu_loader import LoadedFMU, open_fmu, status_label
+from .interrupts import run_signals
 from .outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
+from .recording import RowKeeper
 from .scenario import RunPlan
 from .start_values import StartValueError, fmpy_setters, set_start_values
 
@@ -104,26 +103,6 @@ class _Slot:
             self.check("fmi2GetReal", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
 
 
-@contextlib.contextmanager
-def interrupt_flag() -> Iterator[list[bool]]:
-    """A flag set by the first Ctrl-C (the run then stops at the next chunk); a second one raises."""
-    flag = [False]
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        if flag[0]:
-            raise KeyboardInterrupt
-        flag[0] = True
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
 def _set_start_values(slot: _Slot, plan: RunPlan, index: int) -> None:
     try:
         set_start_values(plan.instances[index].start_values, fmpy_setters(slot.loaded.fmu))
@@ -181,31 +160,36 @@ def _failure_message(plan: RunPlan, failure: _FailureError) -> str:
 def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: ProgressFn | None = None) -> Outcome:
     """Run one co-simulation with FMPy; return how it ended (never raises for an FMU failure).
 
-    Raises FMUFileError if an FMU cannot be loaded (the FMUs opened so far are
-    freed), KeyboardInterrupt on a second Ctrl-C.
+    The rows go to ``recorder`` every CHUNK steps from a buffer of CHUNK + 1 rows (the Outcome then
+    holds none of them); without a recorder the Outcome holds them all. A Ctrl-C or SIGTERM is an
+    ``interrupted`` outcome. Raises FMUFileError if an FMU cannot be loaded (the FMUs opened so far
+    are freed), the recorder's error if it cannot write.
     """
     e = plan.experiment
     n_steps = e.steps
     n_values = sum(len(i.reads) for i in plan.instances)
     values = np.zeros(max(n_values, 1))
     rec_idx = np.asarray([index for _, index in plan.columns], dtype=np.intp)
-    data = np.full((n_steps + 1, 1 + len(rec_idx)), np.nan)
-    data[:, 0] = e.start + np.arange(n_steps + 1) * e.step
-    record = data[:, 1:]
+    buffer = np.full((CHUNK + 1, 1 + len(rec_idx)), np.nan)  # row j of a chunk from k0: t_(k0 + j)
+    record = buffer[:, 1:]
+    keeper = None
+    if recorder is None:  # no recorder: keep every row in memory
+        recorder = keeper = RowKeeper(plan.column_names)
+    sink: Recorder = recorder
     slots: list[_Slot] = []
     started = _time.perf_counter()
-    rows = 0
-    flushed = 0
+    last = buffer[:0]
     status, message = "ok", ""
     failure: Failure | None = None
 
-    def flush(upto: int) -> None:
-        nonlocal flushed
-        if recorder is not None and upto > flushed:
-            recorder.write(data[flushed:upto])
-        flushed = upto
+    def flush(first: int, upto: int) -> None:
+        """Rows first..upto - 1 of the buffer to the recorder; they are the last recorded."""
+        nonlocal last
+        if upto > first:
+            sink.write(buffer[first:upto])
+            last = buffer[upto - 1 : upto].copy()
 
-    with interrupt_flag() as interrupted:
+    with run_signals() as signals:
         try:
             offset = 0
             for index, spec in enumerate(plan.instances):
@@ -214,34 +198,47 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
                 offset += len(spec.reads)
             ordered = [slots[i] for i in plan.order]
             _initialise(slots, plan, values)
+            buffer[0, 0] = e.start
             np.take(values, rec_idx, out=record[0])
-            rows = 1
+            flush(0, 1)
             groups = [ordered] if plan.algorithm == "jacobi" else [[slot] for slot in ordered]
             k = 0
             while k < n_steps:
-                if interrupted[0]:
-                    status, message = "interrupted", f"run {plan.name}: interrupted at t = {e.time(k):.6g} s"
+                if signals.stop:
+                    status, message = "interrupted", interrupted_message(plan, e.time(k))
                     break
                 stop = min(k + CHUNK, n_steps)
+                buffer[1 : stop - k + 1, 0] = e.start + np.arange(k + 1, stop + 1) * e.step
                 try:
                     _steps(groups, values, record, rec_idx, e.start, e.step, k, stop)
                 except _StepError as done:
-                    rows = done.k + 1
+                    flush(1, done.k - k + 1)
                     raise done.failure from None
+                flush(1, stop - k + 1)
                 k = stop
-                rows = k + 1
-                flush(rows)
                 if progress is not None:
                     progress(k, n_steps)
         except _FailureError as error:
-            status, message = "failed", _failure_message(plan, error)
-            failure = Failure(error.t, error.slot.name, error.call, status_label(error.status))
+            if signals.abort:  # the second Ctrl-C reached the FMU's code: its fmi2Fatal is ours
+                status, message = "interrupted", interrupted_message(plan, error.t)
+            else:
+                status, message = "failed", _failure_message(plan, error)
+                failure = Failure(error.t, error.slot.name, error.call, status_label(error.status))
+        except KeyboardInterrupt:  # the second Ctrl-C, in the master's own code
+            at = float(last[0, 0]) if len(last) else None
+            status, message = "interrupted", interrupted_message(plan, at)
         finally:
-            flush(rows)
             for slot in slots:
                 slot.loaded.close()
     logs = {slot.name: slot.loaded.log for slot in slots}
-    return run_outcome(plan, status, message, data[:rows], started, logs, failure)
+    data = keeper.rows() if keeper is not None else buffer[:0]
+    return run_outcome(plan, status, message, data, started, logs, failure, last)
+
+
+def interrupted_message(plan: RunPlan, t: float | None) -> str:
+    """The one-line message of an interrupted run (at the time of its last row, if it has one)."""
+    when = f"at t = {t:.6g} s" if t is not None else "before its first step"
+    return f"run {plan.name}: interrupted {when}"
 
 
 class _StepError(Exception):
@@ -263,12 +260,13 @@ def _steps(
     k1: int,
 ) -> None:
     """Steps k0..k1-1: group by group, every instance of the group takes its inputs as they stand,
-    then all of them step, then all publish. Gauss-Seidel: one group per instance, in the
-    scenario's order; Jacobi: one group of every instance (all see the outputs of t_k)."""
+    then all of them step, then all publish; the values of t_(k + 1) go to ``record[k - k0 + 1]``.
+    Gauss-Seidel: one group per instance, in the scenario's order; Jacobi: one group of every
+    instance (all see the outputs of t_k)."""
     take = values.take  # the ndarray method: np.take adds a Python wrapper per call
     k = k0
     try:
-        for k in range(k0, k1):
+        for row, k in enumerate(range(k0, k1), start=1):
             t = t0 + k * h
             for group in groups:
                 for s in group:
@@ -286,6 +284,6 @@ def _steps(
                         status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
                         if status > 1:
                             s.check("fmi2GetReal", status, t + h)
-            take(rec_idx, out=record[k + 1])
+            take(rec_idx, out=record[row])
     except _FailureError as failure:
         raise _StepError(k, failure) from None

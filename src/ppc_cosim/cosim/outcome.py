@@ -6,22 +6,16 @@ from __future__ import annotations
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Protocol
 
 import numpy as np
 
 from .fmu_loader import LogRecord
 from .metrics import prescribed_envelope
+from .recording import Recorder
 from .results import joint_errors
 from .scenario import MetricsSpec, RunPlan
 
 __all__ = ["EnvelopeExit", "Failure", "Outcome", "ProgressFn", "Recorder", "envelope_exit", "run_outcome"]
-
-
-class Recorder(Protocol):
-    """Where an engine sends recorded rows (time first, then the columns), chunk by chunk."""
-
-    def write(self, rows: np.ndarray) -> None: ...
 
 
 ProgressFn = Callable[[int, int], None]
@@ -60,7 +54,12 @@ class Failure:
 
 @dataclass
 class Outcome:
-    """How a run ended: status "ok", "failed" or "interrupted", the rows, the logs and the failure."""
+    """How a run ended: status "ok", "failed" or "interrupted", the rows, the logs and the failure.
+
+    ``data`` holds the rows the engine kept: every row when it ran without a recorder, none when it
+    streamed them to one (:func:`~ppc_cosim.cosim.runner.execute` then gives the Outcome the rows its
+    recorder kept); ``columns`` names its columns.
+    """
 
     name: str
     status: str
@@ -111,10 +110,13 @@ def run_outcome(
     started: float,
     logs: dict[str, list[LogRecord]] | None = None,
     failure: Failure | None = None,
+    last: np.ndarray | None = None,
 ) -> Outcome:
     """The Outcome of ``plan``, its wall time since ``started`` (perf_counter, s); a failure gets its
-    envelope exit (:func:`envelope_exit`)."""
+    envelope exit (:func:`envelope_exit`) at the last recorded row (``last``, default the last of
+    ``data``)."""
     wall_time = _time.perf_counter() - started
     if failure is not None:
-        failure = replace(failure, envelope=envelope_exit(data, plan.column_names, plan.metrics))
+        rows = data if last is None else last
+        failure = replace(failure, envelope=envelope_exit(rows, plan.column_names, plan.metrics))
     return Outcome(plan.name, status, message, data, plan.column_names, wall_time, logs or {}, failure)

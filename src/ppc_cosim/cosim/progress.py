@@ -76,9 +76,10 @@ class RunProgress(_Bar):
         )
 
     def finish(self, status: str, wall_time: float) -> None:
-        """The current run ended with ``status`` after ``wall_time`` s."""
+        """The current run ended with ``status`` after ``wall_time`` s (NaN: it did not run)."""
         prefix = f"{self.label} " if self.label else ""
-        line = f"{prefix}[{self.index}/{self.total}] {self.name:<10} {status} in {wall_time:.1f} s"
+        took = f" in {wall_time:.1f} s" if not math.isnan(wall_time) else ""
+        line = f"{prefix}[{self.index}/{self.total}] {self.name:<10} {status}{took}"
         self.stream.write(("\r" + line + "\033[K\n") if self.tty else line + "\n")
         self.stream.flush()
 

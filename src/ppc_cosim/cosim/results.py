@@ -1,15 +1,14 @@
 """Result files: the run CSVs, summary.csv, the Table 4 comparison and the side-by-side table.
 
-A run CSV is written to ``NAME.csv.part`` while the run goes and renamed to
-``NAME.csv`` when it reaches the stop time, or to ``NAME.failed.csv`` when it
-ends early on a handled failure; a crash leaves only the ``.part`` file.
-Columns: ``time``, then ``instance.variable`` (docs/fmu-interface.md). Numbers are
-written in Python's shortest round-trip form, so reading a CSV gives back
-exactly the values the master recorded.
+A run CSV is written by :class:`~ppc_cosim.cosim.recording.CsvRecorder` (a unique ``.part`` file
+renamed to ``NAME.csv``, or ``NAME.failed.csv`` for a run that ended early). Columns: ``time``, then
+``instance.variable`` (docs/fmu-interface.md). Numbers are written in Python's shortest round-trip
+form, so reading a CSV gives back exactly the values the master recorded.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import os
@@ -31,6 +30,8 @@ from .metrics import (
     rms_error,
     total_variation_rate,
 )
+from .output_dir import part_path, prepare_folder
+from .recording import CsvRecorder, ResultWriteError, write_error
 from .scenario import MetricsSpec
 
 if TYPE_CHECKING:
@@ -39,10 +40,12 @@ if TYPE_CHECKING:
 __all__ = [
     "SUMMARY_COLUMNS",
     "CsvRecorder",
+    "ResultWriteError",
     "read_run_csv",
     "read_rows_csv",
     "vector_columns",
     "joint_errors",
+    "metric_columns",
     "envelope_margins",
     "run_metrics",
     "summary_row",
@@ -72,41 +75,6 @@ SUMMARY_COLUMNS = (
     "wall_time_s",
 )
 """summary.csv columns; units: m, m, m, rad, s, samples, 1, s, N m, N^2 m^2 s, N m/s (docs/scenarios.md)."""
-
-
-class CsvRecorder:
-    """Writes one run's rows to ``out_dir/NAME.csv.part``; :meth:`finish` renames it."""
-
-    def __init__(self, out_dir: str | Path, name: str, columns: Sequence[str]) -> None:
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        self.name = name
-        self.final = out_dir / f"{name}.csv"
-        self.failed = out_dir / f"{name}.failed.csv"
-        self.part = out_dir / f"{name}.csv.part"
-        for stale in (self.final, self.failed):
-            stale.unlink(missing_ok=True)
-        self._file = self.part.open("w", newline="\n", encoding="utf-8")
-        self._file.write(",".join(columns) + "\n")
-        self._file.flush()
-
-    def write(self, rows: np.ndarray) -> None:
-        """Append rows (time first) and flush them to disk."""
-        if len(rows):
-            self._file.write("\n".join(",".join(map(repr, row)) for row in rows.tolist()) + "\n")
-            self._file.flush()
-
-    def finish(self, ok: bool) -> Path:
-        """Close and rename to NAME.csv (ok) or NAME.failed.csv; return the final path."""
-        self._file.close()
-        target = self.final if ok else self.failed
-        os.replace(self.part, target)
-        return target
-
-    def abandon(self) -> None:
-        """Close and delete the partial file (the run never started)."""
-        self._file.close()
-        self.part.unlink(missing_ok=True)
 
 
 def read_run_csv(path: str | Path) -> pd.DataFrame:
@@ -148,6 +116,20 @@ def joint_errors(table: Mapping[str, np.ndarray], spec: MetricsSpec) -> np.ndarr
             for a, b in zip(q, q_ref, strict=True)
         ]
     )
+
+
+def metric_columns(columns: Sequence[str], spec: MetricsSpec) -> list[str]:
+    """The columns :func:`run_metrics` reads: time, plant q and ee, reference q_ref and ee_ref,
+    controller tau (those of them present)."""
+    wanted = [
+        (spec.plant, "q"),
+        (spec.plant, "ee"),
+        (spec.reference, "q_ref"),
+        (spec.reference, "ee_ref"),
+        (spec.controller, "tau"),
+    ]
+    found = {name for instance, variable in wanted for name in vector_columns(columns, instance, variable)}
+    return [name for name in columns if name == "time" or name in found]
 
 
 def envelope_margins(table: Mapping[str, np.ndarray], spec: MetricsSpec) -> np.ndarray | None:
@@ -239,16 +221,22 @@ def write_rows_csv(
     rows: Sequence[Mapping[str, object]],
     cell: Callable[[object], str] = _cell,
 ) -> Path:
-    """Write ``rows`` under ``columns`` to a CSV file, atomically (a .part file renamed at the end)."""
+    """Write ``rows`` under ``columns`` to a CSV file, atomically (a unique .part file renamed at the
+    end); ResultWriteError (one line) if it cannot be written, leaving no .part file."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    part = path.with_name(path.name + ".part")
-    with part.open("w", newline="", encoding="utf-8") as stream:
-        writer = csv.writer(stream, lineterminator="\n")
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([cell(row.get(key, "")) for key in columns])
-    os.replace(part, path)
+    prepare_folder(path.parent)
+    part = part_path(path)
+    try:
+        with part.open("x", newline="", encoding="utf-8") as stream:
+            writer = csv.writer(stream, lineterminator="\n")
+            writer.writerow(columns)
+            for row in rows:
+                writer.writerow([cell(row.get(key, "")) for key in columns])
+        os.replace(part, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            part.unlink(missing_ok=True)
+        raise write_error(path, exc) from None
     return path
 
 

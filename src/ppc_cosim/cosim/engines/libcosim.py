@@ -49,10 +49,13 @@ import numpy as np
 
 from ..build import ENTRY_MARKER
 from ..fmu_loader import FmuVariable, hold_stolen_reference
-from ..master import CHUNK, interrupt_flag
+from ..interrupts import run_signals
+from ..master import CHUNK, interrupted_message
 from ..outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
+from ..recording import RowKeeper
 from ..scenario import RunPlan, Scenario
 from ..start_values import Setter, StartValueError, set_start_values
+from ..workdir import temporary_folder_for_children
 from . import EngineError
 
 if TYPE_CHECKING:
@@ -207,20 +210,18 @@ class _Samples:
 def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: ProgressFn | None = None) -> Outcome:
     """Run one co-simulation with libcosim; return how it ended (never raises for an FMU failure).
 
-    Raises EngineError if libcosim cannot run the plan (Gauss-Seidel, a start
+    The rows go to ``recorder`` chunk by chunk from a buffer of CHUNK + 1 rows (without a recorder
+    the Outcome holds them all); a Ctrl-C or SIGTERM ends the run as ``interrupted``
+    (:mod:`..interrupts`). Raises EngineError if libcosim cannot run the plan (Gauss-Seidel, a start
     time other than 0, a step that is not whole ns) or libcosimpy is missing,
-    FMUFileError if libcosim cannot load an FMU, KeyboardInterrupt on a
-    second Ctrl-C.
+    FMUFileError if libcosim cannot load an FMU, the recorder's error if it cannot write.
     """
-    from ...errors import FMUFileError
-
     check_plan(plan)
     _import_libcosimpy()
     from libcosimpy._internal import get_last_error_message
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
 
     e = plan.experiment
     step_ns = _ns(e.step, "experiment.step", plan.name)
@@ -234,19 +235,8 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
 
     execution = CosimExecution.from_step_size(step_size=step_ns)
     slaves: list[object] = []  # keep the CosimLocalSlave objects alive as long as the execution
-    index_of: dict[int, int] = {}
-    for plan_index in plan.order:
-        spec = plan.instances[plan_index]
-        slave = CosimLocalSlave(fmu_path=str(spec.fmu), instance_name=spec.name)
-        if not slave.ptr():
-            raise FMUFileError(f"{spec.fmu}: libcosim cannot load the FMU: {get_last_error_message()}")
-        slaves.append(slave)
-        _balance_pythonfmu(spec.fmu)
-        slave_index = execution.add_local_slave(slave)
-        if slave_index < 0:
-            message = get_last_error_message()
-            raise FMUFileError(f"{spec.fmu}: libcosim cannot add instance {spec.name}: {message}")
-        index_of[plan_index] = slave_index
+    with temporary_folder_for_children():  # libcosim extracts the FMUs under TMPDIR (see ..workdir)
+        index_of = _add_slaves(plan, execution, slaves)
 
     for plan_index, spec in enumerate(plan.instances):
         try:
@@ -277,47 +267,84 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
         observed.append((index_of[plan_index], var.vr))
     samples = _Samples(observer)
 
-    data = np.full((n_steps + 1, 1 + len(observed)), np.nan)
-    data[:, 0] = e.start + np.arange(n_steps + 1) * e.step
+    keeper = None
+    if recorder is None:  # no recorder: keep every row in memory
+        recorder = keeper = RowKeeper(plan.column_names)
+    sink: Recorder = recorder
+    buffer = np.full((CHUNK + 1, 1 + len(observed)), np.nan)  # rows rows .. rows + CHUNK
     rows = 0
+    last = buffer[:0]
     status, message = "ok", ""
     failure: Failure | None = None
 
     def fetch(upto: int) -> int:
-        """Copy the samples of rows ``rows`` .. upto - 1 into ``data``; the new row count."""
+        """Send the samples of rows ``rows`` .. upto - 1 to the recorder; the new row count."""
+        nonlocal last
         available = upto
+        buffer[: upto - rows, 0] = e.start + np.arange(rows, upto) * e.step
         for column, (slave_index, vr) in enumerate(observed, start=1):
             got = samples.read(slave_index, vr, rows, upto - rows)
-            data[rows : rows + got.size, column] = got
+            buffer[: got.size, column] = got
             available = min(available, rows + got.size)
-        if recorder is not None and available > rows:
-            recorder.write(data[rows:available])
+        if available > rows:
+            sink.write(buffer[: available - rows])
+            last = buffer[available - rows - 1 : available - rows].copy()
         return available
 
-    with interrupt_flag() as interrupted, _stdout_to_stderr():
+    with run_signals() as signals, _stdout_to_stderr():
         k = 0
-        while k < n_steps:
-            if interrupted[0]:
-                status, message = "interrupted", f"run {plan.name}: interrupted at t = {e.time(k):.6g} s"
-                break
-            stop = min(k + CHUNK, n_steps)
-            ok = execution.step(stop - k)
-            if not ok:
-                done = execution.status().current_time // step_ns
-                rows = fetch(min(done, n_steps) + 1)  # rows 0..done: doStep(t_done) failed
-                when = f"at t = {e.time(done):.6g} s" if rows else "during initialisation"
-                status = "failed"
-                reason = " ".join(get_last_error_message().split())  # one line (libcosim ends it with \n)
-                message = f"run {plan.name}: libcosim step failed {when}: {reason}"
-                # libcosim's API says only that the step failed, not which FMU or with which status
-                failure = Failure(e.time(done) if rows else None, None, "cosim_execution_step", None)
-                break
-            rows = fetch(stop + 1)
-            k = stop
-            if progress is not None:
-                progress(k, n_steps)
+        try:
+            while k < n_steps:
+                if signals.stop:
+                    status, message = "interrupted", interrupted_message(plan, e.time(k))
+                    break
+                stop = min(k + CHUNK, n_steps)
+                ok = execution.step(stop - k)
+                if not ok:
+                    done = execution.status().current_time // step_ns
+                    rows = fetch(min(done, n_steps) + 1)  # rows 0..done: doStep(t_done) failed
+                    if signals.abort:  # the second Ctrl-C reached an FMU's code: the failure is ours
+                        status, message = "interrupted", interrupted_message(plan, e.time(done))
+                        break
+                    when = f"at t = {e.time(done):.6g} s" if rows else "during initialisation"
+                    status = "failed"
+                    reason = " ".join(get_last_error_message().split())  # one line (libcosim ends it with \n)
+                    message = f"run {plan.name}: libcosim step failed {when}: {reason}"
+                    # libcosim's API says only that the step failed, not which FMU or with which status
+                    failure = Failure(e.time(done) if rows else None, None, "cosim_execution_step", None)
+                    break
+                rows = fetch(stop + 1)
+                k = stop
+                if progress is not None:
+                    progress(k, n_steps)
+        except KeyboardInterrupt:  # the second Ctrl-C, in this engine's own code
+            status, message = "interrupted", interrupted_message(plan, e.time(max(rows - 1, 0)))
     del execution, observer, slaves  # terminate and free the FMUs now, not at some later collection
-    return run_outcome(plan, status, message, data[:rows], started, failure=failure)
+    data = keeper.rows() if keeper is not None else buffer[:0]
+    return run_outcome(plan, status, message, data, started, failure=failure, last=last)
+
+
+def _add_slaves(plan: RunPlan, execution: CosimExecution, slaves: list[object]) -> dict[int, int]:
+    """Load every instance's FMU into ``execution`` (in the plan's order); {plan index: slave index}."""
+    from libcosimpy._internal import get_last_error_message
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    from ...errors import FMUFileError
+
+    index_of: dict[int, int] = {}
+    for plan_index in plan.order:
+        spec = plan.instances[plan_index]
+        slave = CosimLocalSlave(fmu_path=str(spec.fmu), instance_name=spec.name)
+        if not slave.ptr():
+            raise FMUFileError(f"{spec.fmu}: libcosim cannot load the FMU: {get_last_error_message()}")
+        slaves.append(slave)
+        _balance_pythonfmu(spec.fmu)
+        slave_index = execution.add_local_slave(slave)
+        if slave_index < 0:
+            message = get_last_error_message()
+            raise FMUFileError(f"{spec.fmu}: libcosim cannot add instance {spec.name}: {message}")
+        index_of[plan_index] = slave_index
+    return index_of
 
 
 def _setters(execution: CosimExecution, slave_index: int) -> dict[str, Setter]:

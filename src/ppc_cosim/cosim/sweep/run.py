@@ -13,14 +13,18 @@ from typing import Any, TextIO
 
 from ...errors import PpcCosimError
 from ..engines import engine_named
+from ..interrupts import command_signals
+from ..limits import MAX_SWEEP_RUNS
+from ..output_dir import locked_output, remove_stale_parts
 from ..progress import SweepProgress
 from ..results import CsvRecorder
+from ..runner import check_limits
 from ..scenario import Scenario, SweepRun, SweepSpec, plan_sweep
 from .cluster import DEFAULT_RETRIES, check_workers, dask_client
 from .table import write_sweep_csv
 from .task import TaskResult, failed_result, run_sweep_task
 
-__all__ = ["SweepResult", "run_sweep"]
+__all__ = ["SweepResult", "check_sweep_size", "run_sweep"]
 
 
 @dataclass
@@ -58,32 +62,56 @@ def run_sweep(
     ``client``: an existing dask.distributed Client (else one is made with
     :func:`dask_client` from ``scheduler`` and ``workers``). With
     ``keep_csv`` every run's CSV goes to ``out_dir/runs/``. The FMUs'
-    messages go to ``out_dir/sweep.log``. On Ctrl-C the pending tasks are
-    cancelled, sweep.csv is written with them as ``interrupted`` and
-    KeyboardInterrupt propagates.
+    messages go to ``out_dir/sweep.log``. A sweep of more runs than PPC_COSIM_MAX_SWEEP_RUNS, or a
+    run of more steps than PPC_COSIM_MAX_STEPS, is refused (LimitError) before anything is planned
+    or submitted; the folder is locked while the sweep runs. On Ctrl-C or SIGTERM the pending tasks
+    are cancelled, sweep.csv is written with them as ``interrupted`` and KeyboardInterrupt propagates.
     """
+    check_sweep_size(scenario)  # before planning: a huge sweep is refused at once
     runs = plan_sweep(scenario)  # everything is validated before anything is submitted
     engine_named(engine)
+    for run in runs:
+        check_limits(run.plan)
     spec = scenario.sweep
     assert spec is not None
     labels = spec.labels
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with contextlib.ExitStack() as stack:
+    with command_signals(), locked_output(out_dir), contextlib.ExitStack() as stack:
+        remove_stale_parts(out_dir / "runs")
         if client is None:
             client = stack.enter_context(dask_client(scheduler, workers, retries))
         count = check_workers(client, runs)
         bar = SweepProgress(len(runs), stream=stream) if show_progress else None
         futures = _submit(client, runs, labels, engine, keep_csv, retries)
         results = _collect(client, futures, runs, labels, out_dir, keep_csv, bar)
-    rows = [r.row for r in results]
-    path = write_sweep_csv(out_dir / "sweep.csv", rows, labels)
-    drawn: list[Path] = []
-    if figures:
-        from .figures import make_sweep_figures
+        rows = [r.row for r in results]
+        path = write_sweep_csv(out_dir / "sweep.csv", rows, labels)
+        drawn: list[Path] = []
+        if figures:
+            from .figures import make_sweep_figures
 
-        drawn = make_sweep_figures(rows, spec, out_dir / "figures", scenario.experiment.stop)
+            drawn = make_sweep_figures(rows, spec, out_dir / "figures", scenario.experiment.stop)
     return SweepResult(rows, path, drawn, spec, count)
+
+
+def _points(spec: SweepSpec | None) -> int:
+    """The number of points of a [sweep] (grid: the product of the value counts; Monte Carlo: samples)."""
+    if spec is None:
+        return 0
+    if spec.mode == "grid":
+        return math.prod(len(p.values or ()) for p in spec.parameters)
+    return spec.samples or 0
+
+
+def check_sweep_size(scenario: Scenario) -> None:
+    """LimitError (one line) if the sweep has more runs (points times swept runs) than
+    PPC_COSIM_MAX_SWEEP_RUNS allows; counted from the [sweep] table, before any run is planned."""
+    spec = scenario.sweep
+    if spec is None:
+        return
+    swept = len(spec.runs) if spec.runs else len(scenario.runs())
+    points = _points(spec)
+    MAX_SWEEP_RUNS.check(points * swept, f"{scenario.path}: sweep ({points:,} points x {swept} run(s))")
 
 
 def _submit(
