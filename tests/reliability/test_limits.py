@@ -65,7 +65,9 @@ def test_a_10_to_the_12_step_plan_streams_instead_of_allocating(tiny_file, ppc_c
     out = tmp_path / "out"
     done = ppc_cosim("run", scenario, "--out", out, env={"PPC_COSIM_MAX_STEPS": str(10**13)})
     assert done.returncode == 1
-    assert "fmi2DoStep at t = 0.001 s returned DISCARD" in _last_line(done.stderr)
+    *_, failure, closing = done.stderr.strip().splitlines()  # the run's failure, then the command's line
+    assert "fmi2DoStep at t = 0.001 s returned DISCARD" in failure
+    assert closing.endswith(f"1 of 1 run(s) did not complete (summary.csv in {out})")
     (row,) = read_summary(out / "summary.csv")
     assert (row["status"], row["rows"]) == ("failed", 1001)
     assert len(pd.read_csv(out / "tiny.failed.csv")) == 1001

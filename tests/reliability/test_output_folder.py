@@ -102,8 +102,10 @@ def test_a_full_disk_keeps_the_complete_rows_a_summary_row_and_exits_1(tiny_file
         "run", tiny_file(stop=100.0, step=0.001), "--out", out, preexec_fn=_file_size_limit(1_000_000)
     )
     assert done.returncode == 1, done.stderr
-    line = _one_error_line(done.stderr)
+    assert TRACEBACK not in done.stderr, done.stderr
+    *_, line, closing = done.stderr.strip().splitlines()  # the run's failure, then the command's line
     assert line.startswith(f"ppc-cosim run: run tiny: cannot write {out / 'tiny.csv'}: File too large;")
+    assert closing.endswith(f"1 of 1 run(s) did not complete (summary.csv in {out})")
     assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "tiny.failed.csv"]
     text = (out / "tiny.failed.csv").read_text(encoding="utf-8")
     assert text.endswith("\n") and 0 < len(text) <= 1_000_000
