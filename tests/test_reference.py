@@ -131,3 +131,28 @@ def test_singular_configuration_is_a_clear_error(robot):
     on_axis = CartesianPath(x0=0.0, vx=0.0, y0=0.0, ay=0.0, z0=reach.l1 + 0.5 * reach.l2, az=0.0)
     with pytest.raises(PpcCosimError, match="singular configuration of the arm at t = 0 s"):
         ReferenceTrajectory(robot, on_axis).sample(0.0)
+
+
+def test_vectorised_samples_equal_the_per_step_samples_bit_for_bit(trajectory):
+    """samples() over the paper's 1 ms grid and at scattered times gives sample()'s floats exactly."""
+    rng = np.random.default_rng(17)
+    for times in ((0.0 + np.arange(20000) * 1e-3) + 1e-3, np.sort(rng.uniform(0.0, 20.0, 300))):
+        block = trajectory.samples(times)
+        assert block.count == len(times)
+        for k in range(0, len(times), 7):
+            sample = trajectory.sample(float(times[k]))
+            for name in ("q", "dq", "ddq", "ee"):
+                np.testing.assert_array_equal(getattr(block, name)[k], getattr(sample, name), err_msg=name)
+
+
+def test_vectorised_samples_stop_where_the_reference_cannot_be_computed(robot):
+    """A path leaving the arm's reach at t = 1 s: samples() stops before it, and sample() raises there."""
+    reach = ReferenceTrajectory(robot)
+    leaving = CartesianPath(vx=(reach.l2 + reach.l3 - 0.85 + 0.2) / 1.0)  # x passes the reach near t = 1 s
+    trajectory = ReferenceTrajectory(robot, leaving)
+    times = np.arange(0.0, 2.0, 1e-3)
+    block = trajectory.samples(times)
+    assert 0 < block.count < len(times)
+    trajectory.sample(float(times[block.count - 1]))
+    with pytest.raises(PpcCosimError, match="out of the arm's reach"):
+        trajectory.sample(float(times[block.count]))

@@ -115,3 +115,13 @@ def test_missing_or_bad_urdf_is_a_clear_error(tmp_path):
 def test_pinocchio_gravity_is_standard(robot):
     """The model uses g = 9.81 m/s^2 along -z, as docs/paper-model.md fixes."""
     np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, -9.81])
+
+
+def test_jacobians_of_many_configurations_are_the_single_ones(robot):
+    """ee_jacobians and ee_jacobian_dots of 50 random rows are ee_jacobian and ee_jacobian_dot bit for bit."""
+    rng = np.random.default_rng(5)
+    qs, dqs = rng.uniform(-2, 2, (50, 3)), rng.uniform(-2, 2, (50, 3))
+    np.testing.assert_array_equal(robot.ee_jacobians(qs), [robot.ee_jacobian(q) for q in qs])
+    np.testing.assert_array_equal(
+        robot.ee_jacobian_dots(qs, dqs), [robot.ee_jacobian_dot(q, dq) for q, dq in zip(qs, dqs, strict=True)]
+    )

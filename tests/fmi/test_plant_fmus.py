@@ -54,6 +54,25 @@ def test_reference_fmu_equals_the_python_reference(open_fmu_instance, built_fmus
         reference.slave.doStep(k * 1e-2, 1e-2)
 
 
+def test_reference_fmu_on_the_masters_grid_is_the_per_step_reference(open_fmu_instance, built_fmus, robot):
+    """Stepped on t_k = k h (1 ms, 1500 steps: two of its precomputed blocks), the Reference FMU outputs
+    sample(t_k + h) bit for bit."""
+    reference = open_fmu_instance(built_fmus["Reference"], "reference")
+    trajectory = ReferenceTrajectory(robot)
+    h = 1e-3
+    for k in range(1500):
+        reference.slave.doStep(k * h, h)
+        if k % 50 == 0:
+            sample = trajectory.sample(k * h + h)
+            for name, value in (
+                ("q_ref", sample.q),
+                ("dq_ref", sample.dq),
+                ("ddq_ref", sample.ddq),
+                ("ee_ref", sample.ee),
+            ):
+                np.testing.assert_array_equal(reference.get(name), value, err_msg=name)
+
+
 def test_reference_fmu_path_parameters(open_fmu_instance, built_fmus, robot):
     """Changing the eq. 33 coefficients as start values changes the reference accordingly."""
     reference = open_fmu_instance(built_fmus["Reference"], "reference", {"x0": 0.8, "ay": 0.1})

@@ -135,3 +135,20 @@ class RobotModel:
         # getFrameJacobianTimeVariation places the frame itself (no updateFramePlacements needed)
         djac = pin.getFrameJacobianTimeVariation(self.model, self.data, self.ee_frame_id, _WORLD_ALIGNED)
         return djac[:3, :].copy()
+
+    def ee_jacobians(self, qs: np.ndarray) -> np.ndarray:
+        """:meth:`ee_jacobian` at every row of ``qs`` (N, n), (N, 3, n): the same Pinocchio call per row."""
+        out = np.empty((len(qs), 3, self.n))
+        model, data, frame = self.model, self.data, self.ee_frame_id
+        for k, q in enumerate(qs):
+            out[k] = pin.computeFrameJacobian(model, data, q, frame, _WORLD_ALIGNED)[:3]
+        return out
+
+    def ee_jacobian_dots(self, qs: np.ndarray, dqs: np.ndarray) -> np.ndarray:
+        """:meth:`ee_jacobian_dot` at every row of ``qs``, ``dqs`` (N, n), (N, 3, n): the same calls."""
+        out = np.empty((len(qs), 3, self.n))
+        model, data, frame = self.model, self.data, self.ee_frame_id
+        for k, (q, dq) in enumerate(zip(qs, dqs, strict=True)):
+            pin.computeJointJacobiansTimeVariation(model, data, q, dq)
+            out[k] = pin.getFrameJacobianTimeVariation(model, data, frame, _WORLD_ALIGNED)[:3]
+        return out
