@@ -288,3 +288,19 @@ def test_overflowing_float_arithmetic_is_a_non_finite_torque(law, reference):
     with pytest.raises(NonFiniteError, match="output tau") as info:
         law.compute(0.0, sample.q, dq, sample.q, sample.dq, sample.ddq)
     assert info.value.what == "output tau" and info.value.time == 0.0
+
+
+def test_per_joint_states_read_and_write_as_arrays(law, reference, paper_start):
+    """phi, s2_0 and the two integrals read as fresh float arrays and take arrays (or lists) when set."""
+    q0, dq0 = paper_start
+    sample = reference.sample(0.0)
+    law.compute(0.0, q0, dq0, sample.q, sample.dq, sample.ddq)
+    law.advance(1e-3)
+    for name in ("phi", "s2_0", "surface_integral", "reaching_integral"):
+        value = getattr(law, name)
+        assert isinstance(value, np.ndarray) and value.dtype == float and value.shape == (3,)
+        value[0] = 123.0  # a copy: the law's state is unchanged
+        assert getattr(law, name)[0] != 123.0
+        setattr(law, name, [1.0, 2.0, 3.0])
+        np.testing.assert_array_equal(getattr(law, name), [1.0, 2.0, 3.0])
+        assert law.get_state()[name] == [1.0, 2.0, 3.0]

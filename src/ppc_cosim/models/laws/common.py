@@ -24,8 +24,9 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -105,18 +106,21 @@ class OutputSpec:
     description: str
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+_NO_EXTRAS: Mapping[str, np.ndarray] = MappingProxyType({})
+
+
+class ControlOutput(NamedTuple):
     """One sample of a law: the torque to hold and the diagnostics at the sample instant.
 
     tau (N m), e = q - q_ref (rad), S the law's sliding variable (unit per
     law), ``extras`` the law's further per-joint diagnostics (e.g. psi, phi).
+    A named tuple: one is made per step, and it is several times cheaper than a dataclass.
     """
 
     tau: np.ndarray
     e: np.ndarray
     S: np.ndarray
-    extras: Mapping[str, np.ndarray] = field(default_factory=dict)
+    extras: Mapping[str, np.ndarray] = _NO_EXTRAS
 
 
 # --- the laws ---------------------------------------------------------------------------
@@ -174,8 +178,7 @@ class ControlLaw(ABC):
             inputs = None
         if inputs is None or inputs.shape != self._input_shape or not all_finite(inputs):
             inputs = self._checked_inputs(t, values)
-        with np.errstate(all="ignore"):
-            output, pending = self._compute(float(t), *inputs)
+        output, pending = self._compute(float(t), *inputs)
         if not all_finite(output.tau):
             raise NonFiniteError("output tau", t, output.tau.tolist())
         self._pending = pending
@@ -216,7 +219,11 @@ class ControlLaw(ABC):
         dq_ref: np.ndarray,
         ddq_ref: np.ndarray,
     ) -> tuple[ControlOutput, dict[str, Any]]:
-        """(output, pending rates) at the sample instant t (inputs already checked)."""
+        """(output, pending rates) at the sample instant t (inputs already checked).
+
+        A non-finite torque is raised by :meth:`compute`: a law doing numpy arithmetic silences
+        numpy's overflow and invalid-value warnings meanwhile (``np.errstate``).
+        """
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
         """Commit the pending rates over h (stateless laws: nothing)."""
@@ -271,9 +278,10 @@ class FirstOrderSlidingModeLaw(ControlLaw):
         dq_ref: np.ndarray,
         ddq_ref: np.ndarray,
     ) -> tuple[ControlOutput, dict[str, Any]]:
-        e = q - q_ref
-        de = dq - dq_ref
-        S, surface_rate = self.surface(e, de)
-        acceleration = ddq_ref - surface_rate - self.switching_gain * np.sign(S) - self.linear_gain * S
+        with np.errstate(all="ignore"):
+            e = q - q_ref
+            de = dq - dq_ref
+            S, surface_rate = self.surface(e, de)
+            acceleration = ddq_ref - surface_rate - self.switching_gain * np.sign(S) - self.linear_gain * S
         tau = self.computed_torque(q, dq, acceleration)
         return ControlOutput(tau=tau, e=e, S=S), {}

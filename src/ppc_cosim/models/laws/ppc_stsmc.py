@@ -62,9 +62,36 @@ def _sig(x: float, exponent: float) -> float:
     return math.copysign(abs(x) ** exponent, x)
 
 
+def _surface_term(s1: float, s2: float, rho0: float, rho1: float) -> float:
+    """One joint's integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
+    return _sig(rho1 * (_sig(s2, 1.5) + rho0 * s1), 1.0 / 3.0)
+
+
+def _euler(state: list[float], h: float, rates: list[float]) -> list[float]:
+    """state + h rates, element by element (the floats of numpy's ``state + h * rates``)."""
+    return [x + h * rate for x, rate in zip(state, rates, strict=True)]
+
+
 def _pairs(a: np.ndarray, b: np.ndarray) -> Iterator[tuple[float, float]]:
     """The elements of two per-joint vectors as pairs of floats."""
     return zip(np.asarray(a, dtype=float).tolist(), np.asarray(b, dtype=float).tolist(), strict=True)
+
+
+class _JointFloats:
+    """A per-joint state of the law read and written as an array, kept as floats (``_name``):
+    each step reads and updates it element by element, cheaper in floats than numpy for a few joints."""
+
+    def __init__(self, doc: str) -> None:
+        self.__doc__ = doc
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.key = f"_{name}"
+
+    def __get__(self, law: Any, owner: type | None = None) -> np.ndarray:
+        return np.array(getattr(law, self.key))
+
+    def __set__(self, law: Any, value: Any) -> None:
+        setattr(law, self.key, np.asarray(value, dtype=float).tolist())
 
 
 @dataclass(frozen=True)
@@ -171,10 +198,14 @@ class PpcStsmc(ControlLaw):
     # the state (set by reset, advanced by _integrate)
     started: bool
     t0: float
-    s2_0: np.ndarray
-    surface_integral: np.ndarray
-    reaching_integral: np.ndarray
-    phi: np.ndarray
+    s2_0 = _JointFloats("s2 at the first sample (zero before it), 1/s")
+    surface_integral = _JointFloats("the integral of the surface term of eq. 22, 1/s")
+    reaching_integral = _JointFloats("the integral term of u_r, int (a3 sgn(S) + a4 S) dt, 1/s^2")
+    phi = _JointFloats("the adaptive gain phi of eq. 6")
+    _s2_0: list[float]
+    _surface_integral: list[float]
+    _reaching_integral: list[float]
+    _phi: list[float]
 
     def __init__(self, robot: RobotModel, params: PpcStsmcParameters | None = None) -> None:
         super().__init__(robot, params)
@@ -189,6 +220,8 @@ class PpcStsmc(ControlLaw):
         self._psi_inf = self.psi_inf.tolist()
         self._dpsi_gap = (-mu * gap).tolist()
         self._ddpsi_gap = (mu**2 * gap).tolist()
+        p = self.params
+        self._gains = (p.a10, p.a20, p.a30, p.a40, p.eps_phi, p.delta_w, p.rho0, p.rho1)
         message = self.params.lemma2_message()
         if message is not None:
             warnings.warn(message, GainConditionWarning, stacklevel=2)
@@ -199,16 +232,18 @@ class PpcStsmc(ControlLaw):
 
         ``e`` must lie strictly inside the envelope (-dl psi, du psi) (else ParameterError).
         """
-        joints = self._joint_samples(elapsed, e, de)
+        joints = self._joint_samples(elapsed, np.asarray(e, float).tolist(), np.asarray(de, float).tolist())
         p = self.params
         if not all(-p.dl < sample[3] < p.du for sample in joints):
             raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
         return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
-    def _joint_samples(self, elapsed: float, e: np.ndarray, de: np.ndarray) -> list[tuple[float, ...]]:
-        """:meth:`_joint_performance` of every joint at ``elapsed`` s."""
+    def _joint_samples(self, elapsed: float, e: list[float], de: list[float]) -> list[tuple[float, ...]]:
+        """:meth:`_joint_performance` of every joint at ``elapsed`` s (e, de as floats)."""
         decay = math.exp(-self.params.mu * elapsed)
-        return [self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(_pairs(e, de))]
+        return [
+            self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(zip(e, de, strict=True))
+        ]
 
     def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...]:
         """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), as floats.
@@ -238,13 +273,10 @@ class PpcStsmc(ControlLaw):
 
     def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
-        return np.array([self._joint_surface_rate(a, b) for a, b in _pairs(s1, s2)])
+        rho0, rho1 = self.params.rho0, self.params.rho1
+        return np.array([_surface_term(a, b, rho0, rho1) for a, b in _pairs(s1, s2)])
 
-    def _joint_surface_rate(self, s1: float, s2: float) -> float:
-        p = self.params
-        return _sig(p.rho1 * (_sig(s2, 1.5) + p.rho0 * s1), 1.0 / 3.0)
-
-    def _check_envelope(self, t: float, e: np.ndarray, eps: list[float]) -> None:
+    def _check_envelope(self, t: float, e: list[float], eps: list[float]) -> None:
         """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
         p = self.params
         lower, upper = -p.dl, p.du
@@ -271,28 +303,18 @@ class PpcStsmc(ControlLaw):
         ddq_ref: np.ndarray,
     ) -> tuple[ControlOutput, dict[str, Any]]:
         t0 = self.t0 if self.started else t
-        e = q - q_ref
-        de = dq - dq_ref
+        e = [a - b for a, b in zip(q.tolist(), q_ref.tolist(), strict=True)]
+        de = [a - b for a, b in zip(dq.tolist(), dq_ref.tolist(), strict=True)]
         joints = self._joint_samples(t - t0, e, de)
         self._check_envelope(t, e, [sample[3] for sample in joints])
-        s2_0 = self.s2_0.tolist() if self.started else [sample[9] for sample in joints]
-        per_joint = zip(
-            joints,
-            s2_0,
-            self.surface_integral.tolist(),
-            self.reaching_integral.tolist(),
-            self.phi.tolist(),
-            ddq_ref.tolist(),
-            strict=True,
-        )
+        s2_0 = self._s2_0 if self.started else [sample[9] for sample in joints]
         try:
-            columns = [self._joint_reaching(*args) for args in per_joint]
+            acceleration, S, rate, reaching_rate, phi_rate = self._reaching_law(
+                joints, s2_0, ddq_ref.tolist()
+            )
         except OverflowError:
             raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
-        acceleration, S, psi, rate, reaching_rate, phi_rate = (
-            np.array(c) for c in zip(*columns, strict=True)
-        )
-        tau = self.computed_torque(q, dq, acceleration)
+        tau = self.computed_torque(q, dq, np.array(acceleration))
         pending = {
             "t0": t0,
             "s2_0": s2_0,
@@ -300,41 +322,47 @@ class PpcStsmc(ControlLaw):
             "reaching_rate": reaching_rate,
             "phi_rate": phi_rate,
         }
-        output = ControlOutput(tau=tau, e=e, S=S, extras={"psi": psi, "phi": self.phi.copy()})
-        return output, pending
+        extras = {"psi": np.array([sample[0] for sample in joints]), "phi": np.array(self._phi)}
+        return ControlOutput(tau=tau, e=np.array(e), S=np.array(S), extras=extras), pending
 
-    def _joint_reaching(
-        self,
-        sample: tuple[float, ...],
-        s2_start: float,
-        surface: float,
-        reaching: float,
-        phi: float,
-        ddq: float,
-    ) -> tuple[float, ...]:
-        """One joint's commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
+    def _reaching_law(
+        self, joints: list[tuple[float, ...]], s2_start: list[float], ddq_ref: list[float]
+    ) -> tuple[list[float], ...]:
+        """Per joint: the commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
 
-        ``sample`` is the joint's :meth:`_joint_performance`; returns (acceleration, S, psi, the
-        eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
+        ``joints`` are the joints' :meth:`_joint_performance`; returns the lists (acceleration, S,
+        the eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
         """
-        p = self.params
-        psi, _, _, _, s1, xi, dxi, theta1, theta2, s2 = sample
-        rate = self._joint_surface_rate(s1, s2)
-        S = s2 - s2_start + surface
-        u_r = p.a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + p.a20 * phi * S + reaching
-        acceleration = ddq - theta2 - (dxi * theta1 + rate + u_r) / xi
-        reaching_rate = p.a30 * phi * _sgn(S) + p.a40 * (phi * phi) * S
-        phi_rate = p.eps_phi if abs(S) >= p.delta_w else 0.0  # eps_phi while |S| >= delta_w
-        return acceleration, S, psi, rate, reaching_rate, phi_rate
+        a10, a20, a30, a40, eps_phi, delta_w, rho0, rho1 = self._gains
+        columns: tuple[list[float], ...] = ([], [], [], [], [])
+        acceleration, sliding, rates, reaching_rates, phi_rates = columns
+        states = zip(
+            self.surface_integral.tolist(), self.reaching_integral.tolist(), self.phi.tolist(), strict=True
+        )
+        for sample, start, (surface, reaching, phi), ddq in zip(
+            joints, s2_start, states, ddq_ref, strict=True
+        ):
+            _, _, _, _, s1, xi, dxi, theta1, theta2, s2 = sample
+            rate = _surface_term(s1, s2, rho0, rho1)
+            S = s2 - start + surface
+            u_r = a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + a20 * phi * S + reaching
+            acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)
+            sliding.append(S)
+            rates.append(rate)
+            reaching_rates.append(a30 * phi * _sgn(S) + a40 * (phi * phi) * S)
+            phi_rates.append(eps_phi if abs(S) >= delta_w else 0.0)  # eps_phi while |S| >= delta_w
+        return columns
 
     def _integrate(self, h: float, pending: dict[str, Any]) -> None:
         if not self.started:  # t0 and s2(0) are those of the first sample
             self.t0 = float(pending["t0"])
             self.s2_0 = np.array(pending["s2_0"])
             self.started = True
-        self.surface_integral = self.surface_integral + h * pending["surface_rate"]
-        self.reaching_integral = self.reaching_integral + h * pending["reaching_rate"]
-        self.phi = np.minimum(self.phi + h * pending["phi_rate"], self.params.phi_max)
+        self._surface_integral = _euler(self._surface_integral, h, pending["surface_rate"])
+        self._reaching_integral = _euler(self._reaching_integral, h, pending["reaching_rate"])
+        phi_max = self.params.phi_max
+        grown = _euler(self._phi, h, pending["phi_rate"])
+        self._phi = [phi_max if value > phi_max else value for value in grown]  # np.minimum's floats
 
     def initial_extras(self) -> dict[str, np.ndarray]:
         """psi = psi0 and phi = phi(0) before the first sample."""
@@ -355,10 +383,10 @@ class PpcStsmc(ControlLaw):
         return {
             "started": self.started,
             "t0": self.t0,
-            "s2_0": self.s2_0.tolist(),
-            "surface_integral": self.surface_integral.tolist(),
-            "reaching_integral": self.reaching_integral.tolist(),
-            "phi": self.phi.tolist(),
+            "s2_0": list(self._s2_0),
+            "surface_integral": list(self._surface_integral),
+            "reaching_integral": list(self._reaching_integral),
+            "phi": list(self._phi),
         }
 
     def set_state(self, state: dict) -> None:
