@@ -59,3 +59,20 @@ def test_setting_an_output_keeps_pythonfmus_refusal(slave):
     with pytest.raises(TypeError):
         slave.set_real([output], [123.0])
     assert Fmi2Slave.get_real(slave, [output]) == before
+
+
+def test_the_controller_inputs_in_order_are_one_slice_of_one_buffer(tmp_path):
+    """The 15 inputs set in their declared order make one run on the shared buffer, and every way of
+    setting them (this run, pythonfmu's per-variable setters) lands in the named input vectors."""
+    shutil.copy(PAPER_URDF, tmp_path / ROBOT_RESOURCE)
+    slave = PPC_STSMC(instance_name="buffer", resources=str(tmp_path))
+    by_name = {var.name: vr for vr, var in slave.vars.items()}
+    names = ("q", "dq", "q_ref", "dq_ref", "ddq_ref")
+    vrs = [by_name[f"{name}[{i}]"] for name in names for i in (1, 2, 3)]
+    values = [0.5 + k for k in range(15)]
+    slave.set_real(vrs, values)
+    assert slave._set_plans[tuple(vrs)] == (("inputs", 0, 15, True),)
+    for k, name in enumerate(names):
+        np.testing.assert_array_equal(getattr(slave, name), values[3 * k : 3 * k + 3])
+    Fmi2Slave.set_real(slave, [by_name["dq_ref[2]"]], [-7.0])
+    assert slave.dq_ref[1] == -7.0 and slave.inputs[10] == -7.0

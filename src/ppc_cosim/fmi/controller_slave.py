@@ -60,6 +60,7 @@ class ControllerSlave(ModelSlave):
         for name in INPUT_NAMES:
             unit, text = _INPUT_TEXT[name]
             self.vector(name, "input", unit, text + " at the sample instant")
+        self.share_buffer("inputs", INPUT_NAMES)  # the master sets them in one fmi2SetReal
         self.vector("tau", "output", "N.m", "Joint torque, held over [t, t + h] of the last doStep(t, h)")
         self.vector("e", "output", "rad", "Joint error q - q_ref at the last sample instant")
         self.vector("S", "output", law_class.sliding_unit, law_class.sliding_description)

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import Element
 
+import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import ScalarVariable
@@ -37,8 +38,9 @@ __all__ = ["VectorSlave", "ROBOT_RESOURCE"]
 ROBOT_RESOURCE = "robot.urdf"
 """File name of the robot description inside every FMU's resources folder."""
 
-_Plan = tuple[tuple[str, int, int], ...]
-"""A transfer plan: runs (vector attribute, first index, last index + 1) of consecutive elements."""
+_Plan = tuple[tuple[str, int, int, bool], ...]
+"""A transfer plan: runs (vector attribute, first index, last index + 1, whole vector) of consecutive
+elements; empty for value references that are not all vector elements."""
 
 _PARAMETER = {"causality": Fmi2Causality.parameter, "variability": Fmi2Variability.fixed}
 _INPUT = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.continuous}
@@ -66,8 +68,10 @@ class VectorSlave(Fmi2Slave):
         self.phase = "instantiated"
         self._slots: dict[int, tuple[str, int]] = {}  # value reference -> (vector attribute, index)
         self._settable: set[int] = set()
-        self._get_plans: dict[tuple[int, ...], _Plan | None] = {}
-        self._set_plans: dict[tuple[int, ...], _Plan | None] = {}
+        self._sizes: dict[str, int] = {}  # vector attribute -> its number of elements
+        self._placed: dict[str, tuple[str, int]] = {}  # vector attribute -> (its buffer, offset there)
+        self._get_plans: dict[tuple[int, ...], _Plan] = {}
+        self._set_plans: dict[tuple[int, ...], _Plan] = {}
 
     # --- variable registration -------------------------------------------------
     def _register(self, var: ScalarVariable, unit: str | None) -> None:
@@ -89,6 +93,7 @@ class VectorSlave(Fmi2Slave):
         """
         attrs = {"parameter": _PARAMETER, "input": _INPUT, "output": _OUTPUT}[kind]
         size = len(getattr(self, name)) if size is None else size
+        self._sizes[name] = size
         for i in range(size):
             getter = lambda i=i: float(getattr(self, name)[i])  # noqa: E731
             setter = None if kind == "output" else (lambda v, i=i: self._set_item(name, i, v))
@@ -119,54 +124,77 @@ class VectorSlave(Fmi2Slave):
         var = cls(name, description=description, **attrs, **extra)
         self._register(var, unit)
 
+    def share_buffer(self, buffer: str, names: Sequence[str]) -> None:
+        """Make the registered vectors ``names`` consecutive views of one new flat array ``self.<buffer>``.
+
+        fmi2SetReal (or fmi2GetReal) of their elements in that order is then one slice of the
+        buffer. The vectors keep their values, and from then on must only be written in place.
+        """
+        array = np.concatenate([getattr(self, name) for name in names]).astype(float)
+        setattr(self, buffer, array)
+        self._sizes[buffer] = len(array)
+        offset = 0
+        for name in names:
+            size = self._sizes[name]
+            setattr(self, name, array[offset : offset + size])
+            self._placed[name] = (buffer, offset)
+            offset += size
+
     def _set_item(self, name: str, index: int, value: float) -> None:
         array = getattr(self, name)
         array[index] = value
 
     # --- fast transfer of vector variables (pythonfmu calls these once per fmi2Get/SetReal)
     def _plan(
-        self, vrs: Sequence[int], cache: dict[tuple[int, ...], _Plan | None], allowed: Collection[int]
-    ) -> _Plan | None:
-        """``vrs`` as runs (attribute, first index, last index + 1) of consecutive elements, cached.
+        self, vrs: Sequence[int], cache: dict[tuple[int, ...], _Plan], allowed: Collection[int]
+    ) -> _Plan:
+        """``vrs`` as runs of consecutive elements of vector attributes, cached by ``vrs``.
 
-        None if a value reference is not an element of a vector variable in ``allowed``
-        (then pythonfmu's per-variable path handles it, errors included).
+        Each run is (attribute, first index, last index + 1, whether it is the whole vector).
+        Empty if a value reference is not an element of a vector variable in ``allowed`` (then
+        pythonfmu's per-variable path handles it, errors included).
         """
         key = tuple(vrs)
-        plan = cache.get(key, ())
-        if plan == ():
+        plan = cache.get(key)
+        if plan is None:
             plan = cache[key] = self._runs(key, allowed)
         return plan
 
-    def _runs(self, vrs: tuple[int, ...], allowed: Collection[int]) -> _Plan | None:
+    def _runs(self, vrs: tuple[int, ...], allowed: Collection[int]) -> _Plan:
         runs: list[tuple[str, int, int]] = []
         for vr in vrs:
             if vr not in allowed:
-                return None
+                return ()
             name, index = self._slots[vr]
+            if name in self._placed:
+                name, offset = self._placed[name]
+                index += offset
             if runs and runs[-1][0] == name and runs[-1][2] == index:
                 runs[-1] = (name, runs[-1][1], index + 1)
             else:
                 runs.append((name, index, index + 1))
-        return tuple(runs)
+        return tuple(
+            (name, start, stop, start == 0 and stop == self._sizes[name]) for name, start, stop in runs
+        )
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
         plan = self._plan(vrs, self._get_plans, self._slots)
-        if plan is None:
+        if not plan:
             return super().get_real(vrs)
         values: list[float] = []
-        for name, start, stop in plan:
-            values += getattr(self, name)[start:stop].tolist()
+        for name, start, stop, whole in plan:
+            array = getattr(self, name)
+            values += array.tolist() if whole else array[start:stop].tolist()
         return values
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
         plan = self._plan(vrs, self._set_plans, self._settable)
-        if plan is None:
+        if not plan:
             return super().set_real(vrs, values)
         offset = 0
-        for name, start, stop in plan:
+        for name, start, stop, _ in plan:
             end = offset + stop - start
             getattr(self, name)[start:stop] = values[offset:end]
             offset = end
