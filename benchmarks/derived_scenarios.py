@@ -80,3 +80,15 @@ def joint_scenario(out_dir: Path, fmu_dir: Path, n: int) -> Path:
     data["connections"] = [c for c in data["connections"] if not c["from"].startswith("reference.")]
     del data["metrics"]  # the paper's envelope is for its 3 joints
     return _write(data, fmu_dir, out_dir / f"joints{n}.toml")
+
+
+def single_run(path: Path, controller: str, fmu_dir: Path, out_dir: Path, stop: float) -> Path:
+    """The scenario file cut to one controller FMU (its ``run_start`` values as its start values), stopped
+    at ``stop`` s."""
+    data = _read(path)
+    data["name"] = "fresh"  # the run's CSV: fresh.csv
+    data["experiment"]["stop"] = stop
+    controller_instance = data["instances"]["controller"]
+    start = controller_instance.pop("run_start", {}).get(controller, {})
+    data["instances"]["controller"] = {"fmu": f"{controller}.fmu", **({"start": start} if start else {})}
+    return _write(data, fmu_dir, out_dir / f"{path.stem}_{controller}.toml")

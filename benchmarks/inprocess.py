@@ -21,6 +21,7 @@ from ppc_cosim.models.laws.common import ControlLaw, field_default
 from ppc_cosim.models.paper import paper_initial_state
 from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 from ppc_cosim.models.reference import ReferenceTrajectory
+from ppc_cosim.models.reference_grid import ReferenceGrid
 from ppc_cosim.models.robot import RobotModel
 from ppc_cosim.models.robots import PAPER_URDF
 
@@ -56,13 +57,16 @@ def inprocess_paper_run(
     """The paper loop with the plain-Python models, recording what the master records.
 
     The law samples q(t) and the reference at t, the plant integrates over [t, t + h], the
-    reference moves to t + h. With ``parts`` (shape (steps, 4)), times the controller, the plant
-    (step, measure, ee), the reference and the recording of each step, ns.
+    reference moves to t + h (looked up on the grid, as the Reference FMU does). With ``parts``
+    (shape (steps, 4)), times the controller, the plant (step, measure, ee), the reference and the
+    recording of each step, ns.
     """
     started = time.perf_counter()
     plant, reference, law = _paper_models(controller, integrator, substeps)
     n, steps = plant.n, round(stop / h)
+    grid = ReferenceGrid(reference, 0.0, stop)
     ref = reference.sample(0.0)
+    ref_q, ref_dq, ref_ddq, ref_ee = ref.q, ref.dq, ref.ddq, ref.ee
     q, dq = plant.measure()
     # tau, e, S, the law's extras, q, dq, q_ref, dq_ref, ddq_ref (n each); ee, ee_ref (3 each)
     width = (8 + len(law.initial_extras())) * n + 6
@@ -72,17 +76,17 @@ def inprocess_paper_run(
     for k in range(steps):
         t = k * h
         t0 = clock() if parts is not None else 0
-        out = law.compute(t, q, dq, ref.q, ref.dq, ref.ddq)
+        out = law.compute(t, q, dq, ref_q, ref_dq, ref_ddq)
         law.advance(h)
         t1 = clock() if parts is not None else 0
         plant.step(t, h, out.tau)
         q, dq = plant.measure()
         ee = plant.ee_position()
         t2 = clock() if parts is not None else 0
-        ref = reference.sample(t + h)
+        ref_q, ref_dq, ref_ddq, ref_ee = grid.after_step(t, h)
         t3 = clock() if parts is not None else 0
         np.concatenate(
-            (out.tau, out.e, out.S, *out.extras.values(), q, dq, ee, ref.q, ref.dq, ref.ddq, ref.ee),
+            (out.tau, out.e, out.S, *out.extras.values(), q, dq, ee, ref_q, ref_dq, ref_ddq, ref_ee),
             out=data[k + 1],
         )
         if parts is not None:

@@ -12,6 +12,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS_DIR = ROOT / "benchmarks" / "results"
 RESULTS_MD = ROOT / "benchmarks" / "RESULTS.md"
+CHANGES_HEADING = "## Before and after each change"
+"""RESULTS.md from this heading on is compare_revisions.py's, kept when run.py rewrites the rest."""
 CSV_HEADER = ["section", "case", "quantity", "unit", "median", "min", "max", "repeats", "values"]
 
 
@@ -136,4 +138,12 @@ def write_markdown(
         "may share the cores: wall times are then noisy, CPU times less so)",
         "",
     ]
-    RESULTS_MD.write_text("\n".join(header) + "\n" + "\n".join(report.tables), encoding="utf-8")
+    text = "\n".join(header) + "\n" + "\n".join(report.tables)
+    RESULTS_MD.write_text(text + changes_section(), encoding="utf-8")
+
+
+def changes_section() -> str:
+    """The before/after part of RESULTS.md as it stands (from CHANGES_HEADING on), or nothing."""
+    old = RESULTS_MD.read_text(encoding="utf-8") if RESULTS_MD.exists() else ""
+    start = old.find(CHANGES_HEADING)
+    return "" if start < 0 else "\n" + old[start:]

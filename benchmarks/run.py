@@ -9,6 +9,8 @@ Measures, as medians over several repeats (``--quick``: fewer and shorter):
 * the cost of one communication step split into master transfer (fmi2SetReal/fmi2GetReal and
   the master's bookkeeping) and each FMU's fmi2DoStep, in an instrumented copy of the master's
   Gauss-Seidel loop, next to the in-process cost of the same models;
+* one fresh `ppc-cosim run` of each paper run next to the naive loop of benchmarks/naive.py (the same
+  models written the obvious way), both timed as whole processes, and the targets of issue 17;
 * scaling with the number of joints (the paper's 3-DoF arm and a 6-DoF arm: plant + SMC with a
   constant joint-space reference) and with the communication step (1, 0.5, 0.1 ms).
 
@@ -16,9 +18,10 @@ Prints the tables, writes them as CSV to benchmarks/results/ (git-ignored) and t
 as benchmarks/RESULTS.md. The FMUs are built from the working tree into a temporary folder.
 
 The pieces: report.py (tables, CSV, RESULTS.md), machine.py, derived_scenarios.py,
-inprocess.py (the loops without FMI), instrumented.py (the timed master loop), measure.py (one
-co-simulation next to its in-process loop), and one module per group of tables: paper_runs.py,
-step_split.py, scaling.py.
+inprocess.py (the loops without FMI), naive.py (the naive loop), instrumented.py (the timed master
+loop), measure.py (one co-simulation next to its in-process loop), and one module per group of
+tables: paper_runs.py, step_split.py, fresh_runs.py, scaling.py. compare_revisions.py measures
+git revisions against each other (the before/after table of RESULTS.md).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from fresh_runs import fresh_section
 from machine import machine_info
 from paper_runs import paper_section, targets_section
 from report import RESULTS_MD, Report, write_csv, write_markdown
@@ -60,6 +64,7 @@ def _measure(report: Report, work: Path, repeats: int, stop: float, short: float
     build_fmus(fmus6, robot_urdf=ARM_6DOF_URDF, names=["Manipulator", "SMC"])
     paper = paper_section(report, fmus3, repeats, stop)
     split_section(report, fmus3, repeats, stop)
+    fresh_section(report, fmus3, repeats, stop, work, paper)
     joints_section(report, {3: fmus3, 6: fmus6}, repeats, short, work)
     step_section(report, fmus3, repeats, short, work)
     targets_section(report, paper)

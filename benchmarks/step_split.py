@@ -25,7 +25,7 @@ INPROCESS_PARTS = ("controller", "plant", "reference", "record")
 INPROCESS_LABELS = {
     "controller": "law compute + advance",
     "plant": "plant step + measure + ee",
-    "reference": "reference sample",
+    "reference": "reference grid lookup",
 }
 SECTION = "step split"
 
@@ -112,5 +112,6 @@ def split_section(report: Report, fmu_dir: Path, repeats: int, stop: float) -> N
         lines,
         f"Instrumented copy of the master's Gauss-Seidel loop (same buffers and calls); each part "
         f"includes one perf_counter_ns() call ({timer_cost():.0f} ns). Medians of the parts need not "
-        "add up to the median of the whole step. In-process 'record' is the row copy of the loop.",
+        "add up to the median of the whole step. In-process 'record' is the row copy of the loop. The "
+        "reference's medians leave out its block computation (1000 steps at a time, every 1000th step).",
     )
