@@ -5,8 +5,9 @@
 Each revision is exported (``git archive``) to a temporary folder and its FMUs are built from it.
 Then, repeat by repeat, every revision in turn runs the paper runs of CASES in a fresh process with
 its own package (PYTHONPATH): the FMPy master's simulate(), timed as the steady loop per step (its
-progress reports), the process's CPU time and the process's wall time (interpreter start, imports,
-loading the FMUs, the run). Alternating the revisions spreads the machine's other load over all
+progress reports; wall and CPU time), the process's CPU time and the process's wall time
+(interpreter start, imports, loading the FMUs, the run). On a loaded machine the CPU figures are
+the ones to compare. Alternating the revisions spreads the machine's other load over all
 of them alike. Prints a Markdown table (medians); ``--write`` puts it in benchmarks/RESULTS.md
 under CHANGES_HEADING (run.py keeps that part when it rewrites the rest).
 """
@@ -37,9 +38,11 @@ root, run, scenario, stop = Path(sys.argv[1]), sys.argv[2], sys.argv[3], float(s
 plan = next(p for p in plan_runs(load_scenario(root / "scenarios" / scenario).with_options(
     stop=stop, fmu_dir=root / "fmus")) if p.name == run)
 marks = []
-outcome = simulate(plan, None, lambda done, total: marks.append((done, time.perf_counter())))
-(k0, t0), (k1, t1) = marks[0], marks[-1]
-print(json.dumps({"ok": outcome.ok, "step_us": (t1 - t0) / (k1 - k0) * 1e6, "cpu_s": time.process_time()}))
+mark = lambda done, total: marks.append((done, time.perf_counter(), time.process_time()))
+outcome = simulate(plan, None, mark)
+(k0, t0, c0), (k1, t1, c1) = marks[0], marks[-1]
+print(json.dumps({"ok": outcome.ok, "step_us": (t1 - t0) / (k1 - k0) * 1e6,
+                  "step_cpu_us": (c1 - c0) / (k1 - k0) * 1e6, "cpu_s": time.process_time()}))
 """
 """The measurement a revision's own interpreter runs (only the master API every revision has)."""
 
@@ -85,22 +88,21 @@ def _label(revision: str) -> str:
 
 
 def _table(revisions: list[str], results: dict[tuple[int, int], list[dict[str, float]]]) -> str:
-    """One row per revision and case: the medians, and the change of us/step from the first revision."""
+    """One row per revision and case: the medians; the change of the loop's CPU per step from the first."""
     lines = [
-        "| revision | run | loop us/step | vs first | process CPU s | process wall s |",
-        "|:--|:--|--:|--:|--:|--:|",
+        "| revision | run | loop CPU us/step | vs first | loop wall us/step | process CPU s | process wall s"
+        " |",
+        "|:--|:--|--:|--:|--:|--:|--:|",
     ]
+    keys = ("step_cpu_us", "step_us", "cpu_s", "wall_s")
     for c, (run, scenario) in enumerate(CASES):
         plant = "rk4" if "rk4" in scenario else "euler"
-        first = statistics.median(r["step_us"] for r in results[(0, c)])
+        first = statistics.median(r["step_cpu_us"] for r in results[(0, c)])
         for i, revision in enumerate(revisions):
-            step, cpu, wall = (
-                statistics.median(r[key] for r in results[(i, c)]) for key in ("step_us", "cpu_s", "wall_s")
-            )
-            change = f"{100 * (step / first - 1):+.0f}%"
-            lines.append(
-                f"| {_label(revision)} | {run} {plant} | {step:.1f} | {change} | {cpu:.2f} | {wall:.2f} |"
-            )
+            cpu_step, step, cpu, wall = (statistics.median(r[key] for r in results[(i, c)]) for key in keys)
+            change = f"{100 * (cpu_step / first - 1):+.0f}%"
+            figures = f"{cpu_step:.1f} | {change} | {step:.1f} | {cpu:.2f} | {wall:.2f}"
+            lines.append(f"| {_label(revision)} | {run} {plant} | {figures} |")
     return "\n".join(lines)
 
 
@@ -122,8 +124,9 @@ def main(argv: list[str] | None = None) -> int:
                     results.setdefault((i, c), []).append(_measure(root, run, scenario, args.stop))
     text = (
         f"{CHANGES_HEADING}\n\n`python benchmarks/compare_revisions.py {' '.join(args.revisions)}"
-        f" --repeats {args.repeats}`, {time.strftime('%Y-%m-%d %H:%M')}: every revision measured in the same "
-        f"session, alternating, {args.repeats} fresh processes each, medians; {args.stop:g} s simulated. "
+        f" --repeats {args.repeats} --stop {args.stop:g}`, {time.strftime('%Y-%m-%d %H:%M')}: every revision "
+        f"measured in the same session, alternating, {args.repeats} fresh processes each, medians; "
+        f"{args.stop:g} s simulated. "
         f"Load average {before} at the start, {load_average()} at the end (other processes were running: "
         "compare the rows with each other, not with other tables).\n\n"
         + _table(args.revisions, results)
