@@ -229,7 +229,7 @@ def test_sweep_command_runs_on_its_own_local_cluster(tiny_loop_text, write_scena
     ]
     final = pd.read_csv(out / "runs" / "tiny_p02.csv")["integrator.x"].iloc[-1]
     assert final == pytest.approx((1 - 0.01 * 3.0) ** 10, rel=1e-12), "k = 3 must reach the FMU"
-    assert "tiny: 3 run(s) on 1 worker(s) of a LocalCluster, 0 did not complete" in stdout.getvalue()
+    assert "tiny: 3 run(s), 0 did not complete; on 1 worker(s) of a LocalCluster" in stdout.getvalue()
 
 
 def test_replot_redraws_the_figures_from_sweep_csv(grid_sweep):

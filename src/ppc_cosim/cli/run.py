@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Any
 
 from ..cosim.scenario import ALGORITHMS
@@ -75,6 +76,13 @@ def cluster_settings(args: argparse.Namespace) -> dict[str, Any]:
         "retries": args.retries,
         "figures": not args.no_figures,
     }
+
+
+def cluster_summary(args: argparse.Namespace, workers: int, figures: list[Path], out: Path) -> str:
+    """'N worker(s) of <cluster>' and, if any were drawn, ', K figures in OUT/figures'."""
+    where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "a LocalCluster"
+    drawn = f", {len(figures)} figures in {out / 'figures'}" if figures else ""
+    return f"{workers} worker(s) of {where}{drawn}"
 
 
 def run(args: argparse.Namespace) -> int:

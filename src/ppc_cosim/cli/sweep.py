@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
     from ..cosim.sweep import format_sweep_tables, run_sweep
-    from .run import cluster_settings
+    from .run import cluster_settings, cluster_summary
 
     _check_options(args)
     scenario = load_scenario(args.scenario).with_options(
@@ -63,12 +63,9 @@ def run(args: argparse.Namespace) -> int:
     result = run_sweep(scenario, out, keep_csv=args.csv, **cluster_settings(args))
     print(format_sweep_tables(result.rows, result.spec))
     print()
-    where = f"Dask cluster at {args.scheduler}" if args.scheduler else "a LocalCluster"
-    print(
-        f"{scenario.name}: {len(result.rows)} run(s) on {result.workers} worker(s) of {where}, "
-        f"{len(result.failed)} did not complete; {result.csv}"
-        + (f", {len(result.figures)} figures in {out / 'figures'}" if result.figures else "")
-    )
+    cluster = cluster_summary(args, result.workers, result.figures, out)
+    print(f"{scenario.name}: {len(result.rows)} run(s), {len(result.failed)} did not complete; on {cluster}")
+    print(f"sweep.csv: {result.csv}")
     return 0
 
 

@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario
     from ..cosim.tune import format_tune_summary, read_tune, run_tune
     from ..errors import PpcCosimError
-    from .run import cluster_settings
+    from .run import cluster_settings, cluster_summary
 
     if args.retries < 0:
         raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
@@ -66,10 +66,9 @@ def run(args: argparse.Namespace) -> int:
     print(format_tune_summary(result.rows, spec, labels, result.limits))
     print()
     rate = result.evaluated / result.wall_time_s * 60.0 if result.wall_time_s > 0 else 0.0
-    where = f"the Dask cluster at {args.scheduler}" if args.scheduler else "a LocalCluster"
+    cluster = cluster_summary(args, result.workers, result.figures, out)
     print(
-        f"{scenario.name}: {result.evaluated} trial(s) in {result.wall_time_s:.0f} s on {result.workers} "
-        f"worker(s) of {where} ({rate:.1f} trials/min); {result.csv}, {result.best_toml}"
-        + (f", {len(result.figures)} figures in {out / 'figures'}" if result.figures else "")
+        f"{scenario.name}: {result.evaluated} trial(s) in {result.wall_time_s:.0f} s ({rate:.1f} trials/min)"
     )
+    print(f"on {cluster}; {result.csv}, {result.best_toml}")
     return 0

@@ -123,6 +123,13 @@ class ControlOutput(NamedTuple):
     extras: Mapping[str, np.ndarray] = _NO_EXTRAS
 
 
+Vec = np.ndarray
+"""One value per joint (a law's inputs: q, dq, q_ref, dq_ref, ddq_ref)."""
+
+Computed = tuple[ControlOutput, dict[str, Any]]
+"""What :meth:`ControlLaw._compute` returns: the output and the rates of the law's states."""
+
+
 # --- the laws ---------------------------------------------------------------------------
 class ControlLaw(ABC):
     """Base class of the laws: nominal model, input checks, compute/advance, state.
@@ -210,15 +217,7 @@ class ControlLaw(ABC):
         return self.robot.inverse_dynamics(q, dq, acceleration)
 
     @abstractmethod
-    def _compute(
-        self,
-        t: float,
-        q: np.ndarray,
-        dq: np.ndarray,
-        q_ref: np.ndarray,
-        dq_ref: np.ndarray,
-        ddq_ref: np.ndarray,
-    ) -> tuple[ControlOutput, dict[str, Any]]:
+    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
         """(output, pending rates) at the sample instant t (inputs already checked).
 
         A non-finite torque is raised by :meth:`compute`: a law doing numpy arithmetic silences
@@ -269,15 +268,7 @@ class FirstOrderSlidingModeLaw(ControlLaw):
     def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(S, dS/dt - dde): the sliding variable and the part of its derivative without dde."""
 
-    def _compute(
-        self,
-        t: float,
-        q: np.ndarray,
-        dq: np.ndarray,
-        q_ref: np.ndarray,
-        dq_ref: np.ndarray,
-        ddq_ref: np.ndarray,
-    ) -> tuple[ControlOutput, dict[str, Any]]:
+    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
         with np.errstate(all="ignore"):
             e = q - q_ref
             de = dq - dq_ref

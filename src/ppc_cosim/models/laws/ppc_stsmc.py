@@ -36,10 +36,12 @@ from ...errors import NonFiniteError, ParameterError, PrescribedPerformanceError
 from ..params import finite, positive
 from ..robot import RobotModel
 from .common import (
+    Computed,
     ControlLaw,
     ControlOutput,
     GainConditionWarning,
     OutputSpec,
+    Vec,
     check_elements,
     parameter,
 )
@@ -293,15 +295,7 @@ class PpcStsmc(ControlLaw):
             )
         raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
 
-    def _compute(
-        self,
-        t: float,
-        q: np.ndarray,
-        dq: np.ndarray,
-        q_ref: np.ndarray,
-        dq_ref: np.ndarray,
-        ddq_ref: np.ndarray,
-    ) -> tuple[ControlOutput, dict[str, Any]]:
+    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
         t0 = self.t0 if self.started else t
         e = [a - b for a, b in zip(q.tolist(), q_ref.tolist(), strict=True)]
         de = [a - b for a, b in zip(dq.tolist(), dq_ref.tolist(), strict=True)]
