@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from derived_scenarios import JOINT_PLANT, JOINT_REF_OFFSET
@@ -29,12 +31,15 @@ InprocessRun = tuple[float, float, np.ndarray]
 """(wall time with set-up, s; loop time, s; the last plant q, rad)."""
 
 
-def quiet_law(name: str, robot: RobotModel) -> ControlLaw:
-    """The law with the FMU's default parameters for this robot (per-joint defaults as the FMU sizes them)."""
+def quiet_law(name: str, robot: RobotModel, start: Mapping[str, Any] | None = None) -> ControlLaw:
+    """The law with the FMU's default parameters for this robot (per-joint defaults as the FMU sizes them),
+    changed by the scalar start values ``start`` of the run's controller instance."""
     law_class = LAWS[name]
-    values = {}
+    values: dict[str, Any] = {}
     for item in fields(law_class.parameters_class):
-        if item.metadata.get("per_joint"):
+        if item.name in (start or {}):
+            values[item.name] = start[item.name]
+        elif item.metadata.get("per_joint"):
             values[item.name] = tuple(default_joint_vector(field_default(item), robot.n))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GainConditionWarning)
@@ -42,27 +47,33 @@ def quiet_law(name: str, robot: RobotModel) -> ControlLaw:
 
 
 def _paper_models(
-    controller: str, integrator: str, substeps: int
+    controller: str, integrator: str, substeps: int, start: Mapping[str, Any] | None
 ) -> tuple[ManipulatorPlant, ReferenceTrajectory, ControlLaw]:
-    """The paper's arm from its initial state, the paper reference and the law."""
+    """The paper's arm from its initial state, the paper reference and the law (``start``: its values)."""
     robot = RobotModel.from_urdf(PAPER_URDF)
     q0, dq0 = paper_initial_state(robot)
     plant = ManipulatorPlant(robot, PlantParameters(integrator=integrator, substeps=substeps), q0=q0, dq0=dq0)
-    return plant, ReferenceTrajectory(robot), quiet_law(controller, robot)
+    return plant, ReferenceTrajectory(robot), quiet_law(controller, robot, start)
 
 
 def inprocess_paper_run(
-    controller: str, integrator: str, substeps: int, stop: float, h: float, parts: np.ndarray | None = None
+    controller: str,
+    integrator: str,
+    substeps: int,
+    stop: float,
+    h: float,
+    parts: np.ndarray | None = None,
+    start: Mapping[str, Any] | None = None,
 ) -> InprocessRun:
     """The paper loop with the plain-Python models, recording what the master records.
 
     The law samples q(t) and the reference at t, the plant integrates over [t, t + h], the
     reference moves to t + h (looked up on the grid, as the Reference FMU does). With ``parts``
     (shape (steps, 4)), times the controller, the plant (step, measure, ee), the reference and the
-    recording of each step, ns.
+    recording of each step, ns. ``start``: the run's start values of its controller (e.g. phi_max).
     """
     started = time.perf_counter()
-    plant, reference, law = _paper_models(controller, integrator, substeps)
+    plant, reference, law = _paper_models(controller, integrator, substeps, start)
     n, steps = plant.n, round(stop / h)
     grid = ReferenceGrid(reference, 0.0, stop)
     ref = reference.sample(0.0)

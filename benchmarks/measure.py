@@ -11,6 +11,7 @@ import io
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from inprocess import InprocessRun
@@ -77,6 +78,12 @@ def plant_settings(plan: RunPlan) -> tuple[str, int]:
     plant = next(i for i in plan.instances if i.name == "plant")
     start = {var.name: value for var, value in plant.start_values}
     return str(start.get("integrator", "rk4")), int(start.get("substeps", 1))
+
+
+def controller_start(plan: RunPlan) -> dict[str, Any]:
+    """The start values the plan gives its controller instance, by variable name (e.g. phi_max)."""
+    controller = next(i for i in plan.instances if i.name == "controller")
+    return {var.name: value for var, value in controller.start_values}
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,15 @@ from pathlib import Path
 
 from derived_scenarios import SCENARIOS, plans
 from inprocess import inprocess_paper_run
-from measure import add_pair, measure_pair, new_stats, plant_settings, real_time_factors, report_stats
+from measure import (
+    add_pair,
+    controller_start,
+    measure_pair,
+    new_stats,
+    plant_settings,
+    real_time_factors,
+    report_stats,
+)
 from report import Report, Stat, fmt
 
 from ppc_cosim.cosim.scenario import RunPlan
@@ -58,7 +66,9 @@ class PaperCase:
         integrator, substeps = plant_settings(self.plan)
         pair = measure_pair(
             self.plan,
-            lambda: inprocess_paper_run(self.plan.name, integrator, substeps, e.stop, e.step),
+            lambda: inprocess_paper_run(
+                self.plan.name, integrator, substeps, e.stop, e.step, start=controller_start(self.plan)
+            ),
             check_joints=3,
         )
         add_pair(self.stats, pair)

@@ -6,7 +6,15 @@ from pathlib import Path
 
 from derived_scenarios import SCENARIOS, joint_scenario, plans, run_plan, with_step
 from inprocess import InprocessRun, inprocess_joint_run, inprocess_paper_run
-from measure import add_pair, measure_pair, new_stats, plant_settings, real_time_factors, report_stats
+from measure import (
+    add_pair,
+    controller_start,
+    measure_pair,
+    new_stats,
+    plant_settings,
+    real_time_factors,
+    report_stats,
+)
 from report import Report, fmt
 
 from ppc_cosim.models.robots import ARM_6DOF_URDF, PAPER_URDF
@@ -71,7 +79,7 @@ def _step_line(report: Report, h: float, fmu_dir: Path, repeats: int, stop: floa
     stats = new_stats(("wall", "step", "in_wall", "in_step", "ratio"))
 
     def inprocess() -> InprocessRun:
-        return inprocess_paper_run("PPC_STSMC", integrator, substeps, stop, h)
+        return inprocess_paper_run("PPC_STSMC", integrator, substeps, stop, h, start=controller_start(plan))
 
     for _ in range(repeats):
         add_pair(stats, measure_pair(plan, inprocess))

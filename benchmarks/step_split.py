@@ -14,7 +14,7 @@ import numpy as np
 from derived_scenarios import SCENARIOS, run_plan
 from inprocess import inprocess_paper_run
 from instrumented import instrumented_run, timer_cost
-from measure import plant_settings
+from measure import controller_start, plant_settings
 from report import Report, Stat, fmt
 
 from ppc_cosim.cosim.scenario import RunPlan
@@ -50,7 +50,7 @@ def _add_inprocess(inproc: dict[str, Stat], plan: RunPlan) -> None:
     integrator, substeps = plant_settings(plan)
     e = plan.experiment
     parts = np.zeros((e.steps, len(INPROCESS_PARTS)))
-    inprocess_paper_run("PPC_STSMC", integrator, substeps, e.stop, e.step, parts)
+    inprocess_paper_run("PPC_STSMC", integrator, substeps, e.stop, e.step, parts, controller_start(plan))
     for key, column in zip(INPROCESS_PARTS, parts.T, strict=True):
         inproc.setdefault(key, Stat()).add(_us(column))
     inproc.setdefault("total", Stat()).add(_us(parts.sum(axis=1)))
