@@ -4,17 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import measure
 from derived_scenarios import SCENARIOS, joint_scenario, plans, run_plan, with_step
 from inprocess import InprocessRun, inprocess_joint_run, inprocess_paper_run
-from measure import (
-    add_pair,
-    controller_start,
-    measure_pair,
-    new_stats,
-    plant_settings,
-    real_time_factors,
-    report_stats,
-)
 from report import Report, fmt
 
 from ppc_cosim.models.robots import ARM_6DOF_URDF, PAPER_URDF
@@ -46,10 +38,12 @@ STEP_HEADER = [
 def _joint_line(report: Report, n: int, fmu_dir: Path, repeats: int, stop: float, work: Path) -> list[str]:
     """Measure plant + SMC of ``n`` joints; its CSV rows and its table line."""
     (plan,) = plans(joint_scenario(work, fmu_dir, n), stop)
-    stats = new_stats(("wall", "step", "in_wall", "in_step", "ratio_step"))
+    stats = measure.new_stats(("wall", "step", "in_wall", "in_step", "ratio_step"))
     for _ in range(repeats):
-        add_pair(stats, measure_pair(plan, lambda: inprocess_joint_run(JOINT_URDFS[n], stop, JOINT_H), n))
-    report_stats(report, "joints", f"{n} joints", stats, stats)
+        measure.add_pair(
+            stats, measure.measure_pair(plan, lambda: inprocess_joint_run(JOINT_URDFS[n], stop, JOINT_H), n)
+        )
+    measure.report_stats(report, "joints", f"{n} joints", stats, stats)
     step = stats["step"].median  # us
     return [
         f"{n} ({JOINT_URDFS[n].name})",
@@ -75,17 +69,19 @@ def joints_section(report: Report, fmu_dirs: dict[int, Path], repeats: int, stop
 def _step_line(report: Report, h: float, fmu_dir: Path, repeats: int, stop: float, work: Path) -> list[str]:
     """Measure the PPC_STSMC paper run with communication step ``h`` s; its CSV rows and table line."""
     plan = run_plan(with_step(SCENARIOS["euler"], h, fmu_dir, work), stop)
-    integrator, substeps = plant_settings(plan)
-    stats = new_stats(("wall", "step", "in_wall", "in_step", "ratio"))
+    integrator, substeps = measure.plant_settings(plan)
+    stats = measure.new_stats(("wall", "step", "in_wall", "in_step", "ratio"))
 
     def inprocess() -> InprocessRun:
-        return inprocess_paper_run("PPC_STSMC", integrator, substeps, stop, h, start=controller_start(plan))
+        return inprocess_paper_run(
+            "PPC_STSMC", integrator, substeps, stop, h, start=measure.controller_start(plan)
+        )
 
     for _ in range(repeats):
-        add_pair(stats, measure_pair(plan, inprocess))
-    real_time_factors(stats, stop)
+        measure.add_pair(stats, measure.measure_pair(plan, inprocess))
+    measure.real_time_factors(stats, stop)
     reported = ("wall", "rtf", "step", "in_wall", "in_step", "ratio")
-    report_stats(report, "communication step", f"h = {h * 1e3:g} ms", stats, reported)
+    measure.report_stats(report, "communication step", f"h = {h * 1e3:g} ms", stats, reported)
     return [
         f"{h * 1e3:g}",
         str(plan.experiment.steps),
