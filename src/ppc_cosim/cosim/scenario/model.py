@@ -78,9 +78,7 @@ class InstanceSpec:
 
     def for_run(self, fmu: Path) -> InstanceSpec:
         """This instance played by ``fmu`` alone: its run's ``run_start`` values folded into ``start``."""
-        own = dict(self.run_start).get(fmu.stem, ())
-        overridden = {name for name, _ in own}
-        start = tuple((n, v) for n, v in self.start if n not in overridden) + tuple(own)
+        start = tuple((name, value) for _, name, value in self.start_of_run(fmu.stem))
         return InstanceSpec(name=self.name, fmus=(fmu,), start=start)
 
     def start_of_run(self, run: str) -> tuple[tuple[str, str, Any], ...]:
