@@ -15,21 +15,26 @@ from __future__ import annotations
 
 import argparse
 
+from ._options import add_deprecated_alias, add_start_options, export_file, start_settings
+
 NAME = "export-ssp"
 HELP = "write one run of a scenario as an SSP 1.0 archive (system structure, FMUs, start values)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML, see docs/scenarios.md)")
-    parser.add_argument("--out", metavar="FILE", help="the .ssp file (default: results/<scenario>/<run>.ssp)")
     parser.add_argument(
-        "--controller",
-        metavar="NAME",
-        help="the run to export, by FMU name (default: the scenario's first run)",
+        "--out", metavar="DIR", help="output folder (default: results/<scenario>); the file is <run>.ssp"
     )
+    parser.add_argument("--file", metavar="FILE", help="the .ssp file itself, instead of one in --out")
+    parser.add_argument(
+        "--run", metavar="NAME", help="the run to export, by name (default: the scenario's first run)"
+    )
+    add_deprecated_alias(parser, "--controller", "--run", dest="run", metavar="NAME")
     parser.add_argument("--master", choices=("gauss-seidel", "jacobi"), help="master noted in the annotation")
     parser.add_argument("--stop", type=float, help="stop time of the default experiment, s")
     parser.add_argument("--fmus", metavar="DIR", help="take every FMU file from DIR")
+    add_start_options(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -39,14 +44,14 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario).with_options(
-        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
+        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus, **start_settings(args)
     )
     runs = [name for name, _ in scenario.runs()]
-    name = args.controller or runs[0]
-    out = Path(args.out) if args.out else Path("results") / scenario.name / f"{name}.ssp"
-    path, plan = export_ssp(scenario, out, controller=args.controller)
+    name = args.run or runs[0]
+    out = export_file(args, Path("results") / scenario.name / f"{name}.ssp", ".ssp")
+    path, plan = export_ssp(scenario, out, controller=args.run)
     others = [r for r in runs if r != plan.name]
-    note = f" (other runs: {', '.join(others)}; --controller NAME picks one)" if others else ""
+    note = f" (other runs: {', '.join(others)}; --run NAME picks one)" if others else ""
     count = sum(len(spec.inputs) for spec in plan.instances)
     print(f"{path}: run {plan.name}{note}, {len(plan.instances)} components, {count} connections")
     return 0

@@ -5,7 +5,7 @@ controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
 TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 (RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
 measured ones. The FMUs are taken from --fmus (default ./fmus: relative to the
-current folder, like the results); missing ones are built there first. The eight runs go to --jobs
+current folder, like the results); missing ones are built there first. The eight runs go to --workers
 processes (default: the number of cores), each the same call as a sequential
 run, so the results are identical; a scenario's figures are drawn as soon as
 its last run ends, while the other scenario's runs go on. The two folders are locked while the
@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ScenarioError
+from ._options import add_deprecated_alias, add_start_options, start_settings
 
 if TYPE_CHECKING:
     from ..cosim.runner import RunResult
@@ -46,12 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--stop", type=float, help="stop time in s, overriding the scenarios' 20 s (a quick look)"
     )
     parser.add_argument(
-        "--jobs",
+        "--workers",
         type=int,
         default=None,
         metavar="N",
         help="runs in parallel processes (default: the number of cores; 1 = sequential)",
     )
+    add_deprecated_alias(parser, "--jobs", "--workers", dest="workers", type=int, metavar="N")
+    add_start_options(parser)
 
 
 def scenarios_dir() -> Path:
@@ -89,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
 
     folder = scenarios_dir()
     scenarios = [
-        load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=args.fmus)
+        load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=args.fmus, **start_settings(args))
         for name in SCENARIO_FILES
     ]
     build_missing_fmus(scenarios)
@@ -98,9 +101,9 @@ def run(args: argparse.Namespace) -> int:
         check_limits(plan)
     out = Path(args.out)
     targets = [out, out / "rk4"]
-    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+    jobs = args.workers if args.workers is not None else (os.cpu_count() or 1)
     if jobs < 1:
-        raise ScenarioError(f"--jobs = {jobs} is invalid: expected an integer >= 1")
+        raise ScenarioError(f"--workers {jobs}: expected at least 1 worker process")
     figures: dict[int, list[Path]] = {}
     tables = []
     failed = []

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..cosim.scenario import ALGORITHMS
+from ._options import add_start_options, start_settings
 
 NAME = "run"
 HELP = "run a scenario file and write its CSVs and summary.csv"
@@ -21,6 +22,7 @@ HELP = "run a scenario file and write its CSVs and summary.csv"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML, see docs/scenarios.md)")
     add_scenario_options(parser)
+    add_start_options(parser)
     parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
 
 
@@ -95,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     from . import paper as paper_command
 
     scenario = load_scenario(args.scenario).with_options(
-        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
+        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus, **start_settings(args)
     )
     engine_named(args.engine).check_scenario(scenario)  # an engine that cannot run it says so first
     out = Path(args.out) if args.out else Path("results") / scenario.name

@@ -8,7 +8,7 @@ existing Dask cluster, whose workers need ppc-cosim installed and the FMU
 files at the same paths. Writes into --out (default results/<scenario
 name>): sweep.csv (one row per run: point, run, the swept values, the
 summary metrics, the status), sweep.log (the FMUs' messages),
-figures/rms_vs_LABEL.png and figures/envelope_map.png, and with --csv every
+figures/rms_vs_LABEL.png and figures/envelope_map.png, and with --run-csvs every
 run's CSV in runs/. A run that fails is a row with status failed: the sweep
 still completes and exits 0; it exits 1 only if it could not run
 (docs/robustness.md).
@@ -28,12 +28,15 @@ HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) o
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ._options import add_deprecated_alias, add_start_options
     from .run import add_cluster_options, add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [sweep] table")
     add_scenario_options(parser)
+    add_start_options(parser)
     add_cluster_options(parser)
-    parser.add_argument("--csv", action="store_true", help="also write every run's CSV into OUT/runs")
+    parser.add_argument("--run-csvs", action="store_true", help="also write every run's CSV into OUT/runs")
+    add_deprecated_alias(parser, "--csv", "--run-csvs", dest="run_csvs", flag=True)
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     parser.add_argument(
         "--replot",
@@ -47,11 +50,12 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
     from ..cosim.sweep import format_sweep_tables, run_sweep
+    from ._options import start_settings
     from .run import cluster_settings, cluster_summary
 
     _check_options(args)
     scenario = load_scenario(args.scenario).with_options(
-        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
+        algorithm=args.master, stop=args.stop, fmu_dir=args.fmus, **start_settings(args)
     )
     if scenario.sweep is None:
         plan_sweep(scenario)  # raises the one-line "no [sweep] table" error
@@ -60,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         return _replot(scenario, out)
     engine_named(args.engine)  # an unknown engine is refused before anything is built or started
     build_missing_fmus([scenario])
-    result = run_sweep(scenario, out, keep_csv=args.csv, **cluster_settings(args))
+    result = run_sweep(scenario, out, keep_csv=args.run_csvs, **cluster_settings(args))
     print(format_sweep_tables(result.rows, result.spec))
     print()
     cluster = cluster_summary(args, result.workers, result.figures, out)

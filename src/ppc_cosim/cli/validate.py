@@ -18,11 +18,12 @@ from xml.etree import ElementTree
 from ..errors import PpcCosimError
 
 NAME = "validate"
-HELP = "check FMUs with fmpy's validation and the project's rules (default: every FMU in fmus/)"
+HELP = "check FMUs with fmpy's validation and the project's rules (default: every FMU in --fmus DIR)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("fmus", nargs="*", help="FMU files (default: every *.fmu in fmus/)")
+    parser.add_argument("files", nargs="*", metavar="FMU", help="FMU files (default: every *.fmu in --fmus)")
+    parser.add_argument("--fmus", metavar="DIR", default="fmus", help="FMU folder (default: fmus)")
 
 
 def problems_of(path: str | Path) -> list[str]:
@@ -48,9 +49,11 @@ def problems_of(path: str | Path) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    paths = [Path(p) for p in args.fmus] or sorted(Path("fmus").glob("*.fmu"))
+    paths = [Path(p) for p in args.files] or sorted(Path(args.fmus).glob("*.fmu"))
     if not paths:
-        raise PpcCosimError("no FMU given and none in fmus/: run `ppc-cosim build` first")
+        raise PpcCosimError(
+            f"no FMU given and none in {args.fmus}: run `ppc-cosim build --out {args.fmus}` first"
+        )
     failed = 0
     for path in paths:
         problems = problems_of(path)

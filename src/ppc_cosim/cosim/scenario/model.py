@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -68,13 +69,16 @@ class InstanceSpec:
     """One FMU instance: its name, its FMU file(s) and its start values (in file order).
 
     ``run_start``: (run name, start values) for an instance with a list of FMUs: the values a run
-    sets on top of ``start`` (a variable named in both takes the run's value).
+    sets on top of ``start`` (a variable named in both takes the run's value). ``overrides``: the
+    command line's ``--set`` values as (run, or None for every run, key, variable, value), on top of
+    both (:mod:`.overrides`).
     """
 
     name: str
     fmus: tuple[Path, ...]
     start: tuple[tuple[str, Any], ...] = ()
     run_start: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
+    overrides: tuple[tuple[str | None, str, str, Any], ...] = ()
 
     def for_run(self, fmu: Path) -> InstanceSpec:
         """This instance played by ``fmu`` alone: its run's ``run_start`` values folded into ``start``."""
@@ -82,14 +86,21 @@ class InstanceSpec:
         return InstanceSpec(name=self.name, fmus=(fmu,), start=start)
 
     def start_of_run(self, run: str) -> tuple[tuple[str, str, Any], ...]:
-        """(scenario key, variable, value) of the run's start values: ``start`` less what the run sets."""
-        own = dict(self.run_start).get(run, ())
-        overridden = {name for name, _ in own}
+        """(key, variable, value) of the run's start values, in layers: ``start``, the run's
+        ``run_start``, ``--set`` for every run, ``--set`` for this run; a later layer's variable
+        replaces an earlier one's."""
         base = f"instances.{self.name}"
-        return tuple(
-            [(f"{base}.start.{n}", n, v) for n, v in self.start if n not in overridden]
-            + [(f"{base}.run_start.{run}.{n}", n, v) for n, v in own]
-        )
+        layers = [
+            [(f"{base}.start.{n}", n, v) for n, v in self.start],
+            [(f"{base}.run_start.{run}.{n}", n, v) for n, v in dict(self.run_start).get(run, ())],
+            [(key, n, v) for r, key, n, v in self.overrides if r is None],
+            [(key, n, v) for r, key, n, v in self.overrides if r == run],
+        ]
+        result: list[tuple[str, str, Any]] = []
+        for i, layer in enumerate(layers):
+            later = {n for above in layers[i + 1 :] for _, n, _ in above}
+            result += [item for item in layer if item[1] not in later]
+        return tuple(result)
 
 
 def varied_instance(instances: tuple[InstanceSpec, ...]) -> InstanceSpec | None:
@@ -238,9 +249,15 @@ class Scenario:
         ]
 
     def with_options(
-        self, algorithm: str | None = None, stop: float | None = None, fmu_dir: str | Path | None = None
+        self,
+        algorithm: str | None = None,
+        stop: float | None = None,
+        fmu_dir: str | Path | None = None,
+        step: float | None = None,
+        overrides: Sequence[str] = (),
     ) -> Scenario:
-        """A copy with the master algorithm, the stop time or the FMU folder overridden."""
+        """A copy with the master algorithm, the stop time, the communication step, the FMU folder or
+        start values (``--set`` texts, :mod:`.overrides`) overridden."""
         scenario = self
         if algorithm is not None:
             if algorithm not in ALGORITHMS:
@@ -248,19 +265,31 @@ class Scenario:
                     f"master algorithm {algorithm!r}: expected one of {', '.join(ALGORITHMS)}"
                 )
             scenario = replace(scenario, algorithm=algorithm)
-        if stop is not None:
-            e = scenario.experiment
-            if not math.isfinite(stop):
-                raise ScenarioError(f"{scenario.path}: --stop {stop!r}: expected a finite stop time in s")
-            experiment = experiment_grid(e.start, float(stop), e.step, f"{scenario.path}: --stop")
-            scenario = replace(scenario, experiment=experiment)
+        if stop is not None or step is not None:
+            scenario = replace(scenario, experiment=_overridden_grid(scenario, stop, step))
         if fmu_dir is not None:
             folder = _fmu_folder(fmu_dir)
             instances = tuple(
                 replace(i, fmus=tuple(folder / f.name for f in i.fmus)) for i in scenario.instances
             )
             scenario = replace(scenario, instances=instances)
+        if overrides:
+            from .overrides import with_start_overrides
+
+            scenario = with_start_overrides(scenario, overrides)
         return scenario
+
+
+def _overridden_grid(scenario: Scenario, stop: float | None, step: float | None) -> Experiment:
+    """The experiment with --stop and/or --step (s), checked like the file's values."""
+    e = scenario.experiment
+    flags = " and ".join(f for f, v in (("--stop", stop), ("--step", step)) if v is not None)
+    for flag, value, what in (("--stop", stop, "stop time"), ("--step", step, "communication step")):
+        if value is not None and not math.isfinite(value):
+            raise ScenarioError(f"{scenario.path}: {flag} {value!r}: expected a finite {what} in s")
+    new_stop = e.stop if stop is None else float(stop)
+    new_step = e.step if step is None else float(step)
+    return experiment_grid(e.start, new_stop, new_step, f"{scenario.path}: {flags}")
 
 
 def resolved_path(path: Path) -> Path:

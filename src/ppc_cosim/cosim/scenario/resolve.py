@@ -177,7 +177,7 @@ def _start_values(f: FileReader, spec: InstanceSpec, run: str, info: FmuInfo) ->
     result: _StartValues = []
     seen: dict[str, str] = {}
     for key, name, value in spec.start_of_run(run):
-        scalars = expand(f, info, name, key, spec.name)
+        scalars = _expand_start(f, info, name, key, spec)
         for var, item in zip(scalars, per_element(f, key, value, len(scalars), name), strict=True):
             check_takes_start(f, key, spec.name, var)
             item = typed_value(f, key, spec.name, var, item)
@@ -190,6 +190,18 @@ def _start_values(f: FileReader, spec: InstanceSpec, run: str, info: FmuInfo) ->
             seen[var.name] = key
             result.append((var, item, key))
     return result
+
+
+def _expand_start(f: FileReader, info: FmuInfo, name: str, key: str, spec: InstanceSpec) -> list[FmuVariable]:
+    """:func:`expand` of a start value; a ``--set`` for every run of a list of FMUs that one of them
+    lacks says how to set it in one run alone."""
+    try:
+        return expand(f, info, name, key, spec.name)
+    except ScenarioError as exc:
+        if len(spec.fmus) > 1 and key == f"--set {spec.name}.{name}":
+            hint = f" (to set it in one run alone: --set RUN.{spec.name}.{name}=VALUE)"
+            raise ScenarioError(f"{exc}{hint}") from None
+        raise
 
 
 # --- what to read after each step -----------------------------------------------------
