@@ -125,15 +125,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _table4(scenario: Scenario, results: Sequence[RunResult]) -> str:
-    """Table 4 of one scenario's results, with its title."""
-    from ..cosim.results import format_table4
+    """Table 4 of one scenario's results, with its title (or what a run too short for it allows)."""
+    from ..cosim.run_report import covers_window, format_run_report
 
-    window = scenario.metrics.window
-    return format_table4(
-        [r.summary for r in results],
-        f"Table 4 ({scenario.path.name}: {scenario.description or scenario.name})\n"
-        f"RMS end-effector error over {window[0]:g}-{window[1]:g} s (paper eq. 34), m",
-    )
+    label = f"{scenario.path.name}: {scenario.description or scenario.name}"
+    table4 = scenario.paper_table4 and covers_window(scenario)
+    return format_run_report(scenario, results, f"Table 4 ({label})" if table4 else label)
 
 
 def _run_parallel(

@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..cosim.engines import engine_named
-    from ..cosim.results import format_table4
+    from ..cosim.run_report import format_run_report
     from ..cosim.runner import run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figures:
         paper_command.draw_figures(results, out / "figures", scenario)
     print(f"{scenario.name}: {len(results)} run(s) into {out} ({scenario.algorithm})")
-    print(format_table4([r.summary for r in results], "RMS end-effector error (paper eq. 34), m"))
+    print(format_run_report(scenario, results))
     failed = [r for r in results if not r.ok]
     for r in failed:
         print(f"ppc-cosim run: {r.message}", file=sys.stderr)

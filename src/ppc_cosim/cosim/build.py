@@ -46,6 +46,7 @@ from ..errors import PpcCosimError
 from ..models.robot import RobotModel
 from ..models.robots import PAPER_URDF
 from .exit_hook import disable_exit_hook
+from .fmu_documentation import DOCUMENTATION, documentation_html, with_default_experiment
 from .fmu_entry import ENTRY_MARKER, ENTRY_TEMPLATE, EntryFacts, entry_text
 from .portable import MANIFEST, VENDOR_FOLDER, Vendored, probe_imports, vendor
 
@@ -183,6 +184,7 @@ def _finish_fmu(
             contents[name] = _record_libpython(contents[name], f"{fmu.name}:{name}", support)
     entry = f"{module}_entry"
     contents["resources/slavemodule.txt"] = entry.encode()
+    contents["modelDescription.xml"] = with_default_experiment(contents["modelDescription.xml"])
     guid = ElementTree.fromstring(contents["modelDescription.xml"]).get("guid", "")
     facts = EntryFacts(vendored[0].paths, vendored[0].numpy_minimum) if vendored else None
     staged = fmu.with_name(fmu.name + ".tmp")
@@ -193,6 +195,7 @@ def _finish_fmu(
             archive.writestr(info, contents[info.filename])
         archive.writestr(f"resources/{entry}.py", entry_text(cls, module, cls, facts))
         archive.writestr(f"resources/{GUID_RESOURCE}", guid)
+        archive.writestr(DOCUMENTATION, documentation_html(contents["modelDescription.xml"]))
     os.replace(staged, fmu)
 
 

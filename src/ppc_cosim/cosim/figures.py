@@ -66,6 +66,7 @@ def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: Me
     names = list(runs)
     colours = {name: f"C{i}" for i, name in enumerate(names)}
     zoom_from = spec.window[0]
+    zoomed = any(float(frame["time"].iloc[-1]) > zoom_from for frame in runs.values())  # else no inset
 
     # Figs 3-5: joint errors with the envelope
     first = runs[names[0]]
@@ -95,6 +96,8 @@ def make_figures(runs: Mapping[str, pd.DataFrame], out_dir: str | Path, spec: Me
         ax.set_title(f"Joint {j + 1} tracking error and the prescribed envelope")
         inset.set_title(f"t >= {zoom_from:g} s", fontsize=8)
         inset.tick_params(labelsize=7)
+        if not zoomed:
+            inset.remove()
         ax.legend(loc="lower right", fontsize=8)
         ax.grid(alpha=0.3)
         save(fig, f"joint_error_{j + 1}.png")

@@ -33,6 +33,7 @@ __all__ = ["load_scenario"]
 TOP_KEYS = (
     "name",
     "description",
+    "paper_table4",
     "experiment",
     "master",
     "instances",
@@ -82,6 +83,9 @@ def load_scenario(path: str | Path) -> Scenario:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise f.error("description", f"is {describe(description)}", "a string")
+    paper_table4 = data.get("paper_table4", False)
+    if not isinstance(paper_table4, bool):
+        raise f.error("paper_table4", f"is {describe(paper_table4)}", "true or false")
     experiment = _experiment(f, data)
     if "instances" not in data:
         raise f.error("instances", "missing", "an [instances.NAME] table per FMU instance")
@@ -106,19 +110,25 @@ def load_scenario(path: str | Path) -> Scenario:
         metrics=metrics,
         sweep=sweep,
         metrics_given=tuple(k for k in metrics_table if k not in METRICS_ROLES),
+        paper_table4=paper_table4,
     )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    """The file's TOML document (ScenarioError if it is missing, unreadable, not UTF-8 or not TOML)."""
+    """The file's TOML document (ScenarioError if it is missing, unreadable, an FMU or another binary
+    file, not UTF-8 or not TOML)."""
     try:
         with path.open("rb") as stream:
+            if stream.read(4) == ZIP_MAGIC:
+                raise ScenarioError(_zip_message(path))
+            stream.seek(0)
             return tomllib.load(stream)
     except FileNotFoundError:
         raise ScenarioError(f"{path}: no such scenario file") from None
     except UnicodeDecodeError as exc:
         raise ScenarioError(
-            f"{path}: not UTF-8 text (byte {exc.start}); expected a TOML file in UTF-8"
+            f"{path}: not a TOML scenario (binary data: not UTF-8 text at byte {exc.start}); "
+            "expected a TOML file in UTF-8"
         ) from None
     except RecursionError:
         raise ScenarioError(f"{path}: not valid TOML here: arrays or tables nested too deeply") from None
@@ -126,6 +136,27 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read the file: {exc.strerror}") from None
+
+
+ZIP_MAGIC = b"PK\x03\x04"
+"""The first bytes of a zip archive (an FMU, an SSP archive)."""
+
+
+def _zip_message(path: Path) -> str:
+    """The one line for a zip archive given as a scenario: an FMU (it has modelDescription.xml) or not."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            fmu = "modelDescription.xml" in archive.namelist()
+    except (zipfile.BadZipFile, OSError):
+        fmu = False
+    if fmu:
+        return (
+            f"{path} is an FMU, not a TOML scenario; list its variables with `ppc-cosim info {path}`, "
+            "or run it from a scenario that names it in [instances] (docs/scenarios.md)"
+        )
+    return f"{path} is a zip archive, not a TOML scenario; expected a TOML file (docs/scenarios.md)"
 
 
 def _name(f: FileReader, data: dict[str, Any], path: Path) -> str:

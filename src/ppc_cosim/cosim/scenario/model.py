@@ -228,6 +228,9 @@ class Scenario:
     sweep: SweepSpec | None = None
     metrics_given: tuple[str, ...] = ()
     """The [metrics] settings the file gives (the others are MetricsSpec's defaults)."""
+    paper_table4: bool = False
+    """The file's ``paper_table4 = true``: one of the paper's scenarios, whose RMS errors are printed
+    beside the paper's Table 4."""
 
     def instance(self, name: str) -> InstanceSpec:
         """The instance called ``name``."""
