@@ -210,3 +210,30 @@ def test_run_command_refuses_a_bad_set_in_one_line(tmp_path, test_fmus, tiny_sce
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--set integrator.x0" in err[0] and "expected a number" in err[0]
     assert not out.exists()
+
+
+def test_paper_command_applies_set_and_step_to_both_scenarios(tmp_path, fmu_dir, capsys):
+    """ppc-cosim paper --set plant.mismatch=0.1 --step 0.002 gives, in both folders, the CSVs of `run` on the
+    scenario files with mismatch = 0.1 and step = 0.002 written in them."""
+    from ppc_cosim.cli.paper import SCENARIO_FILES, scenarios_dir
+
+    out = tmp_path / "paper"
+    flags = ["--stop", "0.02", "--step", "0.002", "--set", "plant.mismatch=0.1"]
+    assert main(["paper", "--out", str(out), "--fmus", str(fmu_dir), "--workers", "1", *flags]) == 0
+    for name, folder in zip(SCENARIO_FILES, (out, out / "rk4"), strict=True):
+        source = scenarios_dir() / name
+
+        def edit(data: dict) -> None:
+            data["instances"]["plant"]["start"]["mismatch"] = 0.1
+            data["experiment"].update(stop=0.02, step=0.002)
+            for spec in data["instances"].values():  # the file's FMU paths are relative to scenarios/
+                files = [spec["fmu"]] if isinstance(spec["fmu"], str) else spec["fmu"]
+                paths = [str(fmu_dir / Path(f).name) for f in files]
+                spec["fmu"] = paths[0] if isinstance(spec["fmu"], str) else paths
+
+        edited = _write(tmp_path, name, _edited(source.read_text(encoding="utf-8"), edit))
+        assert main(["run", str(edited), "--out", str(tmp_path / f"run_{name}")]) == 0
+        for csv in sorted((tmp_path / f"run_{name}").glob("*.csv")):
+            if csv.name != "summary.csv":
+                assert (folder / csv.name).read_bytes() == csv.read_bytes(), (name, csv.name)
+                assert len(read_run_csv(csv)) == 11

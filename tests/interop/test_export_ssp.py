@@ -29,7 +29,7 @@ from ppc_cosim.cosim.scenario import load_scenario, plan_runs
 
 
 def _export(path, out):
-    assert main(["export-ssp", str(path), "--out", str(out)]) == 0
+    assert main(["export-ssp", str(path), "--file", str(out)]) == 0
     return out
 
 

@@ -33,7 +33,7 @@ def exported(paper_scenario, tmp_path):
         )
         count[0] += 1
         fmu = tmp_path / f"{controller}_{count[0]}_system.fmu"
-        assert main(["export-system", str(path), "--master", "jacobi", "--out", str(fmu)]) == 0
+        assert main(["export-system", str(path), "--master", "jacobi", "--file", str(fmu)]) == 0
         scenario = load_scenario(path).with_options(algorithm="jacobi")
         (run,) = run_scenario(scenario, tmp_path / f"jacobi_{count[0]}", show_progress=False)
         assert run.ok, run.message
@@ -93,7 +93,7 @@ def test_export_system_refuses_gauss_seidel(paper_scenario, tmp_path, capsys):
     """A Gauss-Seidel scenario is refused without --master jacobi: one line, exit 1, no file."""
     path = paper_scenario(["SMC"], stop=0.01, master="gauss-seidel")
     out = tmp_path / "system.fmu"
-    assert main(["export-system", str(path), "--out", str(out)]) == 1
+    assert main(["export-system", str(path), "--file", str(out)]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--master jacobi" in err
     assert not out.exists()
