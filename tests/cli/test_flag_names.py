@@ -35,7 +35,7 @@ def test_out_is_a_folder_in_every_subcommand():
     for name, sub in _subcommands().items():
         out = _visible_options(sub).get("--out")
         if out is not None:
-            assert out.metavar in (None, "DIR"), (name, out.metavar)
+            assert out.metavar == "DIR", (name, out.metavar)
             assert "file" not in (out.help or "").split("(")[0].lower(), (name, out.help)
 
 

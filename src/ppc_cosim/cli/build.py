@@ -11,7 +11,7 @@ HELP = "build every FMU (or the named ones) into a folder"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="fmus", help="output folder (default: fmus)")
+    parser.add_argument("--out", default="fmus", metavar="DIR", help="output folder (default: fmus)")
     parser.add_argument("--robot", default=str(PAPER_URDF), help="URDF robot description to embed")
     parser.add_argument(
         "--portable",

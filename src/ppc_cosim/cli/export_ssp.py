@@ -32,7 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_deprecated_alias(parser, "--controller", "--run", dest="run", metavar="NAME")
     parser.add_argument("--master", choices=("gauss-seidel", "jacobi"), help="master noted in the annotation")
-    parser.add_argument("--stop", type=float, help="stop time of the default experiment, s")
+    parser.add_argument(
+        "--stop", type=float, metavar="SECONDS", help="stop time of the default experiment, s"
+    )
     parser.add_argument("--fmus", metavar="DIR", help="take every FMU file from DIR")
     add_start_options(parser)
 

@@ -38,7 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--master", choices=("jacobi",), help="confirm Jacobi coupling for a Gauss-Seidel scenario"
     )
-    parser.add_argument("--stop", type=float, help="stop time of the FMU's default experiment, s")
+    parser.add_argument(
+        "--stop", type=float, metavar="SECONDS", help="stop time of the FMU's default experiment, s"
+    )
     parser.add_argument("--fmus", metavar="DIR", help="take every FMU file from DIR")
     add_start_options(parser)
 

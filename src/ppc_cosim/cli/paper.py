@@ -36,7 +36,9 @@ SCENARIO_FILES = ("paper.toml", "paper_rk4.toml")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
+    parser.add_argument(
+        "--out", default="results/paper", metavar="DIR", help="output folder (default: results/paper)"
+    )
     parser.add_argument(
         "--fmus",
         default="fmus",
@@ -44,7 +46,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="FMU folder; missing FMUs are built there (default: fmus)",
     )
     parser.add_argument(
-        "--stop", type=float, help="stop time in s, overriding the scenarios' 20 s (a quick look)"
+        "--stop",
+        type=float,
+        metavar="SECONDS",
+        help="stop time in s, overriding the scenarios' 20 s (a quick look)",
     )
     parser.add_argument(
         "--workers",

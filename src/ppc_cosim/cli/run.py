@@ -30,12 +30,15 @@ def add_scenario_options(parser: argparse.ArgumentParser) -> None:
     """--out, --master, --stop, --fmus and --engine: the options of a command that runs a scenario."""
     from ..cosim.engines import ENGINES
 
-    parser.add_argument("--out", help="output folder (default: results/<scenario name>)")
+    parser.add_argument("--out", metavar="DIR", help="output folder (default: results/<scenario name>)")
     parser.add_argument(
         "--master", choices=ALGORITHMS, help="master algorithm, overriding the scenario's (default: its own)"
     )
     parser.add_argument(
-        "--stop", type=float, help="stop time in s, overriding the scenario's (for a quick look)"
+        "--stop",
+        type=float,
+        metavar="SECONDS",
+        help="stop time in s, overriding the scenario's (for a quick look)",
     )
     parser.add_argument(
         "--fmus", metavar="DIR", help="take every FMU file from DIR instead of the scenario's paths"
