@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppc_cosim.fmi.model_slave import ModelSlave
+from ppc_cosim.fmi.trajectory_slave import TrajectorySlave
 from ppc_cosim.models.reference import CartesianPath, ReferenceTrajectory
 from ppc_cosim.models.reference_grid import ReferenceGrid
 from ppc_cosim.models.robot import RobotModel
 
 
-class Reference(ModelSlave):
+class Reference(TrajectorySlave):
     """Paper eq. 33 mapped to joints by elbow-up inverse kinematics."""
 
     description = "Cartesian reference of paper eq. 33 and its joint-space q, dq, ddq (analytic Jacobians)"
@@ -28,30 +28,14 @@ class Reference(ModelSlave):
     """The outputs after each doStep, made by :meth:`build` when initialisation ends."""
 
     def declare_variables(self, robot: RobotModel) -> None:
-        self.start_time = 0.0
-        self.stop_time: float | None = None
         self.trajectory = ReferenceTrajectory(robot, CartesianPath())
         self._publish(0.0)
-
-        self.vector("q_ref", "output", "rad", "Reference joint angle")
-        self.vector("dq_ref", "output", "rad/s", "Reference joint velocity")
-        self.vector("ddq_ref", "output", "rad/s2", "Reference joint acceleration")
-        self.vector("ee_ref", "output", "m", "Reference end-effector position (x, y, z)")
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None) -> None:
-        self.start_time = float(start_time)
-        self.stop_time = None if stop_time is None else float(stop_time)
+        self.declare_reference_outputs("Reference end-effector position (x, y, z)")
 
     def build(self, robot: RobotModel, params: CartesianPath) -> None:
         self.trajectory = ReferenceTrajectory(robot, params)
         self.grid = ReferenceGrid(self.trajectory, self.start_time, self.stop_time)
         self._publish(self.start_time)
-
-    def model_state(self) -> dict:
-        return {"t": self.time}
-
-    def restore_model_state(self, state: dict) -> None:
-        self._publish(float(state["t"]))
 
     def _publish(self, t: float) -> None:
         self.time = t

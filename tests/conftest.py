@@ -59,6 +59,17 @@ def built_fmus(tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def arm6dof_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The FMUs a build of "all" gives the 6-DoF arm (no Reference), built once per session."""
+    from ppc_cosim.cosim.build import build_fmus
+
+    paths = build_fmus(
+        tmp_path_factory.mktemp("arm6dof_fmus"), robot_urdf=ARM_6DOF_URDF, stream=io.StringIO()
+    )
+    return {path.stem: path for path in paths}
+
+
+@pytest.fixture(scope="session")
 def fmu_dir(built_fmus) -> Path:
     """The folder of the package's FMUs built once per session."""
     return built_fmus["Manipulator"].parent

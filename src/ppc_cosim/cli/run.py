@@ -1,5 +1,6 @@
 """``ppc-cosim run SCENARIO``: run a scenario file (every run it declares) and write its results.
 
+Builds the package's FMUs the scenario names but lacks (for its ``robot``).
 Writes one CSV per run (NAME.csv, or NAME.failed.csv if the run ended
 early), summary.csv and, with --figures, figures/ into --out (default
 results/<scenario name>). Exits 1 if a run failed.
@@ -90,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..cosim.engines import engine_named
     from ..cosim.results import format_table4
-    from ..cosim.runner import run_scenario
+    from ..cosim.runner import build_missing_fmus, run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
 
@@ -99,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     )
     engine_named(args.engine).check_scenario(scenario)  # an engine that cannot run it says so first
     out = Path(args.out) if args.out else Path("results") / scenario.name
+    build_missing_fmus([scenario])  # the package's FMUs, for the scenario's robot (as paper, tune)
     results = run_scenario(scenario, out, engine=args.engine)
     if args.figures:
         paper_command.draw_figures(results, out / "figures", scenario)

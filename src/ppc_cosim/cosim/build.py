@@ -40,14 +40,15 @@ import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 from xml.etree import ElementTree
 
 from ..errors import PpcCosimError
-from ..models.robot import RobotModel
 from ..models.robots import PAPER_URDF
 from .exit_hook import disable_exit_hook
 from .fmu_entry import ENTRY_MARKER, ENTRY_TEMPLATE, EntryFacts, entry_text
 from .portable import MANIFEST, VENDOR_FOLDER, Vendored, probe_imports, vendor
+from .robot_build import fmus_for_robot, in_users_terms, staged_output
 
 __all__ = [
     "ENTRY_TEMPLATE",
@@ -83,6 +84,7 @@ RECIPES: tuple[FmuRecipe, ...] = (
     FmuRecipe("SMC", "controller_fmu", "smc_slave.py"),
     FmuRecipe("TSMC", "controller_fmu", "tsmc_slave.py"),
     FmuRecipe("FTSMC", "controller_fmu", "ftsmc_slave.py"),
+    FmuRecipe("JointTrajectory", "plant_fmu", "joint_trajectory_slave.py"),
 )
 
 
@@ -240,8 +242,12 @@ def build_fmus(
     quiet: bool = True,
     c_host: bool = True,
     portable: bool = False,
+    stream: TextIO | None = None,
 ) -> list[Path]:
-    """Build the FMUs named in ``names`` (default: all) into ``out_dir``; return their paths.
+    """Build the FMUs named in ``names`` (default: all the robot can have) into ``out_dir``; return
+    their paths. They reach ``out_dir`` only if every one was built (:func:`staged_output`); errors
+    name ``robot_urdf``, never a temporary copy. Notes (an FMU left out, the end-effector frame)
+    go to ``stream`` (default stderr), one line each.
 
     ``c_host`` (default on): on Linux, record the libpython dependency so that
     a plain C host can load the FMUs; a warning (:class:`LibpythonWarning`)
@@ -250,22 +256,33 @@ def build_fmus(
     libraries) into its ``resources/site-packages`` (:mod:`ppc_cosim.cosim.portable`).
     """
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     robot_urdf = Path(robot_urdf)
-    RobotModel.from_urdf(robot_urdf)  # fail early and clearly on a bad description
     known = {r.name: r for r in RECIPES}
-    wanted = names or list(known)
-    unknown = [n for n in wanted if n not in known]
-    if unknown:
-        raise PpcCosimError(f"unknown FMU name(s) {unknown}: expected some of {sorted(known)}")
+    wanted, notes = fmus_for_robot(robot_urdf, names, list(known))
+    for note in notes:
+        print(f"ppc-cosim build: {note}", file=stream or sys.stderr)
     support = _c_host_support() if c_host else None
+    with staged_output(out_dir) as staging:
+        built = _build_all([known[n] for n in wanted], robot_urdf, staging, quiet, support, portable)
+    return [out_dir / fmu.name for fmu in built]
+
+
+def _build_all(
+    recipes: list[FmuRecipe],
+    robot_urdf: Path,
+    out_dir: Path,
+    quiet: bool,
+    support: tuple[Path, Path] | None,
+    portable: bool,
+) -> list[Path]:
+    """Build and finish the FMUs of ``recipes`` into ``out_dir`` (:func:`build_fmus`)."""
     built: list[tuple[Path, str, str]] = []
     with tempfile.TemporaryDirectory(prefix="ppc_cosim_build_") as tmp:
         staged_robot = Path(tmp) / "robot.urdf"
         shutil.copyfile(robot_urdf, staged_robot)
         staged_core = _stage_fmu_side(Path(tmp) / "ppc_cosim")
-        for name in wanted:
-            built.append(_pythonfmu_build(known[name], [staged_robot, staged_core], out_dir, quiet))
+        for recipe in recipes:
+            built.append(_pythonfmu_build(recipe, [staged_robot, staged_core], out_dir, quiet, robot_urdf))
 
     with tempfile.TemporaryDirectory(prefix="ppc_cosim_vendor_") as tmp:
         archives: dict[tuple[tuple[str, Path], ...], tuple[Vendored, Path]] = {}  # one per set of imports
@@ -279,9 +296,13 @@ def build_fmus(
 
 
 def _pythonfmu_build(
-    recipe: FmuRecipe, project_files: list[Path], out_dir: Path, quiet: bool
+    recipe: FmuRecipe, project_files: list[Path], out_dir: Path, quiet: bool, robot_urdf: Path
 ) -> tuple[Path, str, str]:
-    """pythonfmu's FMU of one recipe: (its path, the script's module name, the slave class name)."""
+    """pythonfmu's FMU of one recipe: (its path, the script's module name, the slave class name).
+
+    pythonfmu instantiates the slave on its own copy of the robot description: a failure there is
+    re-raised as one line naming ``robot_urdf``.
+    """
     from pythonfmu.builder import FmuBuilder, get_model_class
 
     script = script_path(recipe)
@@ -301,6 +322,9 @@ def _pythonfmu_build(
                 )
             )
             cls = get_model_class(script).__name__
+    except Exception as exc:  # a slave refusing the robot, or pythonfmu failing: one line, the user's file
+        message = in_users_terms(str(exc) or type(exc).__name__, robot_urdf)
+        raise PpcCosimError(f"{recipe.name}.fmu: {message}") from None
     finally:
         sys.modules.pop(script.stem, None)
     return fmu, script.stem, cls

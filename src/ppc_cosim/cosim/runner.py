@@ -384,17 +384,24 @@ def missing_fmus(scenarios: list[Scenario]) -> dict[Path, list[str]]:
 
 
 def build_missing_fmus(scenarios: list[Scenario], stream: TextIO | None = None) -> list[Path]:
-    """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``)."""
+    """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``), for
+    each scenario's ``robot`` (default: the paper's arm)."""
     import sys
 
+    from ..models.robots import PAPER_URDF
     from .build import RECIPES, build_fmus
 
     known = {r.name for r in RECIPES}
     built: list[Path] = []
-    for folder, names in missing_fmus(scenarios).items():
-        buildable = [n for n in names if n in known]
-        if not buildable:
-            continue
-        print(f"building missing FMUs {', '.join(buildable)} into {folder}", file=stream or sys.stderr)
-        built += build_fmus(folder, names=buildable)
+    for scenario in scenarios:
+        robot = scenario.robot or PAPER_URDF
+        for folder, names in missing_fmus([scenario]).items():
+            buildable = [n for n in names if n in known and not (folder / f"{n}.fmu").is_file()]
+            if not buildable:
+                continue
+            print(
+                f"building missing FMUs {', '.join(buildable)} into {folder} for {robot.name}",
+                file=stream or sys.stderr,
+            )
+            built += build_fmus(folder, robot_urdf=robot, names=buildable)
     return built

@@ -3,6 +3,11 @@
 One :class:`RobotModel` serves the plant (true dynamics, scaled by the
 parameter mismatch), the reference (kinematics) and the controllers'
 nominal model (M^, C^, G^ of paper eq. 10). Units: SI (rad, m, kg, N m).
+
+The URDF rules (docs/robots.md): a fixed base, one serial chain of n >= 1
+revolute or prismatic joints (joint i's parent is joint i - 1), and the end
+effector is the frame named ``ee`` (:data:`EE_FRAME`), else the description's
+last frame (:attr:`RobotModel.ee_frame_is_fallback` says which).
 """
 
 from __future__ import annotations
@@ -15,7 +20,10 @@ import pinocchio as pin
 from ..errors import RobotDescriptionError
 from .robots import PAPER_URDF
 
-__all__ = ["RobotModel"]
+__all__ = ["EE_FRAME", "RobotModel"]
+
+EE_FRAME = "ee"
+"""Name of the end-effector frame a URDF should define (else its last frame is used)."""
 
 _WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -27,12 +35,10 @@ class RobotModel:
     a ``RobotModel`` is not thread-safe; make one per thread or process.
     """
 
-    def __init__(self, model: pin.Model, ee_frame: str, source: Path | None = None) -> None:
-        if model.nq != model.nv:
-            raise RobotDescriptionError(
-                f"{source or model.name}: only revolute/prismatic joints are supported "
-                f"(nq = {model.nq} differs from nv = {model.nv})"
-            )
+    def __init__(
+        self, model: pin.Model, ee_frame: str, source: Path | None = None, ee_frame_is_fallback: bool = False
+    ) -> None:
+        _check_serial_chain(model, source)
         if not model.existFrame(ee_frame):
             raise RobotDescriptionError(
                 f"{source or model.name}: no frame named {ee_frame!r} for the end effector"
@@ -42,11 +48,16 @@ class RobotModel:
         self.source = source
         self.ee_frame = ee_frame
         self.ee_frame_id = model.getFrameId(ee_frame)
+        self.ee_frame_is_fallback = ee_frame_is_fallback
+        """True when the URDF has no frame named ``ee``: the end effector is then its last frame."""
         self._lower = np.tril_indices(model.nv, -1)
 
     @classmethod
-    def from_urdf(cls, path: str | Path = PAPER_URDF, ee_frame: str = "ee") -> RobotModel:
-        """Load a fixed-base arm from a URDF file (gravity 9.81 m/s^2 along -z)."""
+    def from_urdf(cls, path: str | Path = PAPER_URDF, ee_frame: str = EE_FRAME) -> RobotModel:
+        """Load a fixed-base arm from a URDF file (gravity 9.81 m/s^2 along -z).
+
+        The end effector is the frame ``ee_frame``, else the URDF's last frame.
+        """
         path = Path(path)
         if not path.is_file():
             raise RobotDescriptionError(f"robot description {path} does not exist")
@@ -54,9 +65,10 @@ class RobotModel:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as exc:
             raise RobotDescriptionError(f"cannot load URDF {path}: {exc}") from None
-        if not model.existFrame(ee_frame):
+        fallback = not model.existFrame(ee_frame)
+        if fallback:
             ee_frame = model.frames[len(model.frames) - 1].name
-        return cls(model, ee_frame, source=path)
+        return cls(model, ee_frame, source=path, ee_frame_is_fallback=fallback)
 
     @property
     def n(self) -> int:
@@ -81,7 +93,16 @@ class RobotModel:
             model.inertias[i] = pin.Inertia(
                 inertia.mass * factor, inertia.lever.copy(), inertia.inertia * factor
             )
-        return RobotModel(model, self.ee_frame, source=self.source)
+        return RobotModel(model, self.ee_frame, self.source, self.ee_frame_is_fallback)
+
+    def ee_frame_note(self) -> str | None:
+        """One line saying which frame is the end effector when the URDF has no ``ee`` frame, else None."""
+        if not self.ee_frame_is_fallback:
+            return None
+        return (
+            f"{self.source or self.model.name}: no frame named {EE_FRAME!r}: the end effector (ee, ee_ref)"
+            f" is the last frame, {self.ee_frame!r}"
+        )
 
     # --- dynamics: M(q) ddq + C(q, dq) dq + G(q) = tau (paper eq. 9 without Fr, tau_d)
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -152,3 +173,23 @@ class RobotModel:
             pin.computeJointJacobiansTimeVariation(model, data, q, dq)
             out[k] = pin.getFrameJacobianTimeVariation(model, data, frame, _WORLD_ALIGNED)[:3]
         return out
+
+
+def _check_serial_chain(model: pin.Model, source: Path | None) -> None:
+    """RobotDescriptionError unless ``model`` is one chain of n >= 1 one-degree-of-freedom joints."""
+    where = source or model.name
+    if model.nq != model.nv:
+        raise RobotDescriptionError(
+            f"{where}: only revolute/prismatic joints are supported "
+            f"(nq = {model.nq} differs from nv = {model.nv}: a continuous, floating or planar joint)"
+        )
+    if model.nv < 1:
+        raise RobotDescriptionError(
+            f"{where}: no movable joint; expected a chain of revolute/prismatic joints"
+        )
+    for i in range(1, model.njoints):
+        if model.parents[i] != i - 1 or model.joints[i].nv != 1:
+            raise RobotDescriptionError(
+                f"{where}: joint {model.names[i]!r} does not continue the chain from {model.names[i - 1]!r};"
+                " expected one serial chain (no branches) of revolute/prismatic joints"
+            )

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ...errors import ScenarioError
+from ...models.robots import ROBOTS_DIR
 from .file_reader import FileReader, describe, shorten
 from .model import (
     ALGORITHMS,
@@ -33,6 +34,7 @@ __all__ = ["load_scenario"]
 TOP_KEYS = (
     "name",
     "description",
+    "robot",
     "experiment",
     "master",
     "instances",
@@ -82,6 +84,7 @@ def load_scenario(path: str | Path) -> Scenario:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise f.error("description", f"is {describe(description)}", "a string")
+    robot = _robot(f, data["robot"], path.resolve().parent) if "robot" in data else None
     experiment = _experiment(f, data)
     if "instances" not in data:
         raise f.error("instances", "missing", "an [instances.NAME] table per FMU instance")
@@ -97,6 +100,7 @@ def load_scenario(path: str | Path) -> Scenario:
         path=path,
         name=name,
         description=description,
+        robot=robot,
         experiment=experiment,
         algorithm=algorithm,
         order=order,
@@ -133,6 +137,22 @@ def _name(f: FileReader, data: dict[str, Any], path: Path) -> str:
     if "name" in data:
         return f.plain_name(data["name"], "name")
     return f.plain_name(path.stem, "name", "the name (from the file name)")
+
+
+def _robot(f: FileReader, value: Any, folder: Path) -> Path:
+    """The ``robot`` key: a shipped robot's name (ppc_cosim/models/robots/NAME.urdf) or a URDF file
+    relative to the scenario's folder; the robot the missing package FMUs are built for."""
+    text = f.string(value, "robot")
+    shipped = sorted(p.stem for p in ROBOTS_DIR.glob("*.urdf"))
+    if "/" not in text and "\\" not in text and not text.endswith(".urdf"):
+        if text not in shipped:
+            expected = f"one of {', '.join(shipped)} or a URDF file"
+            raise f.error("robot", f"no shipped robot {shorten(text)}", expected)
+        return ROBOTS_DIR / f"{text}.urdf"
+    urdf = folder / text
+    if not urdf.is_file():
+        raise f.error("robot", f"{urdf}: no such file", "a URDF file (relative to the scenario's folder)")
+    return urdf
 
 
 def _experiment(f: FileReader, data: dict[str, Any]) -> Experiment:

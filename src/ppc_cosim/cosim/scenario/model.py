@@ -217,6 +217,8 @@ class Scenario:
     sweep: SweepSpec | None = None
     metrics_given: tuple[str, ...] = ()
     """The [metrics] settings the file gives (the others are MetricsSpec's defaults)."""
+    robot: Path | None = None
+    """The URDF the package's FMUs of this scenario are built for when missing (None: the paper's arm)."""
 
     def instance(self, name: str) -> InstanceSpec:
         """The instance called ``name``."""
