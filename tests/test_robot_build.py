@@ -111,12 +111,21 @@ def test_a_urdf_without_an_ee_frame_is_noted(tmp_path):
     assert notes == [f"{urdf}: no frame named 'ee': the end effector (ee, ee_ref) is the last frame, 'tool0'"]
 
 
-def test_a_bad_robot_is_refused_before_anything_is_built(tmp_path):
-    """A branched URDF is refused in one line naming the file and the joint that branches."""
-    urdf = tmp_path / "branched.urdf"
-    text = ARM_6DOF_URDF.read_text().replace('<parent link="link5"/>', '<parent link="link4"/>', 1)
-    urdf.write_text(text)
-    with pytest.raises(
-        RobotDescriptionError, match=r"branched\.urdf: joint 'joint6' does not continue the chain"
-    ):
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ('<parent link="link5"/>', '<parent link="link4"/>', r"joint 'joint6' does not continue the chain"),
+        (
+            'name="joint1" type="revolute"',
+            'name="joint1" type="continuous"',
+            "only revolute/prismatic joints",
+        ),
+        ('name="joint1" type="revolute"', 'name="joint1" type="floating"', "only revolute/prismatic joints"),
+    ],
+)
+def test_a_bad_robot_is_refused_before_anything_is_built(tmp_path, old, new, expected):
+    """A branched chain, a continuous or a floating joint is refused in one line naming the file."""
+    urdf = tmp_path / "bad.urdf"
+    urdf.write_text(ARM_6DOF_URDF.read_text().replace(old, new, 1))
+    with pytest.raises(RobotDescriptionError, match=rf"^{tmp_path}/bad\.urdf: {expected}"):
         fmus_for_robot(urdf, None, NAMES)

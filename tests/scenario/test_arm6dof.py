@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import contextlib
 import io
+import math
+import tomllib
 
 import numpy as np
 import pytest
@@ -16,6 +18,8 @@ from ppc_cosim.cosim.results import read_run_csv, read_summary
 from ppc_cosim.cosim.runner import build_missing_fmus
 from ppc_cosim.cosim.scenario import load_scenario
 from ppc_cosim.errors import ScenarioError
+from ppc_cosim.models.joint_trajectory import JointPath, JointTrajectory
+from ppc_cosim.models.plant import ManipulatorPlant, PlantParameters
 from ppc_cosim.models.robots import ARM_6DOF_URDF
 
 CONTROLLERS = ["PPC_STSMC", "SMC", "TSMC", "FTSMC"]
@@ -28,6 +32,34 @@ def test_the_scenario_names_its_robot_and_four_runs():
     assert scenario.robot == ARM_6DOF_URDF
     assert [name for name, _ in scenario.runs()] == CONTROLLERS
     assert {f.parent.name for i in scenario.instances for f in i.fmus} == {"arm6dof"}
+
+
+def _start_values(instance: str) -> dict:
+    """The scenario file's start values of ``instance``, lists as tuples."""
+    table = tomllib.loads(ARM6DOF.read_text())["instances"][instance]["start"]
+    return {key: tuple(value) if isinstance(value, list) else value for key, value in table.items()}
+
+
+def test_the_documented_gain_and_uncertainty_rules_hold(robot6):
+    """The file's numbers follow docs/robots.md: friction and disturbance are the stated accelerations
+    times M^_ii(q_ref(0)) (2 significant digits), and the baselines' K_j is 1.5 max|delta_j| rounded up
+    to 0.5 rad/s^2, delta the true plant's acceleration error under computed torque along the reference."""
+    reference = JointTrajectory(JointPath(**_start_values("reference")), 6)
+    plant_start = _start_values("plant")
+    inertia = np.diag(robot6.mass_matrix(reference.sample(0.0)[0]))
+    for key, rate in (("viscous", 0.5), ("coulomb", 0.03), ("disturbance_amplitude", 1.0)):
+        np.testing.assert_allclose(plant_start[key], rate * inertia, rtol=0.051, err_msg=key)
+    fields = ("viscous", "coulomb", "disturbance_amplitude", "integrator")
+    plant = ManipulatorPlant(robot6, PlantParameters(**{k: plant_start[k] for k in fields}))
+    worst = np.zeros(6)
+    for t in np.arange(0.0, 20.0, 0.01):
+        q, dq, ddq = reference.sample(t)
+        tau = robot6.inverse_dynamics(q, dq, ddq)
+        worst = np.maximum(worst, np.abs(plant.acceleration(t, q, dq, tau) - ddq))
+    run_start = tomllib.loads(ARM6DOF.read_text())["instances"]["controller"]["run_start"]
+    for name in CONTROLLERS[1:]:
+        gain = run_start[name]["switching_gain"]
+        assert gain == [math.ceil(2.0 * 1.5 * w) / 2.0 for w in worst], name
 
 
 def test_a_short_run_tracks_with_all_four_controllers(arm6dof_fmus, tmp_path):
