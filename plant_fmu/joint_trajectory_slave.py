@@ -20,11 +20,11 @@ from ppc_cosim.models.robot import RobotModel
 
 
 class JointTrajectory(TrajectorySlave):
-    """q_ref(t) per joint, a sine or a CSV table (natural cubic spline), and its exact derivatives."""
+    """q_ref(t) per joint, a sine or a CSV table (cubic spline or quintic via points), and its derivatives."""
 
     description = (
         "Joint-space reference for any serial arm: offset + amplitude sin(2 pi f t + phase) per joint,"
-        " or a CSV table of q_ref(t) by a natural cubic spline; dq_ref, ddq_ref exact derivatives"
+        " or a CSV table of q_ref(t) (cubic spline or quintic via points); exact dq_ref, ddq_ref"
     )
     parameters_class = JointPath
 

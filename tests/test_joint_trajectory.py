@@ -172,3 +172,40 @@ def test_a_table_must_cover_the_experiment(tmp_path):
         trajectory.check_covers(0.0, 5.0)
     with pytest.raises(PpcCosimError, match="outside the trajectory table"):
         trajectory.sample(2.5)
+
+
+def test_quintic_via_points_pass_every_row_at_rest(tmp_path):
+    """interpolation = "quintic": q_ref passes every row with dq_ref = ddq_ref = 0 there, and at the
+    middle of a segment is the mean of its rows moving at 15/8 d / h (the quintic's formula)."""
+    knots = np.array([0.0, 1.0, 3.0])
+    q = np.array([[0.0, 1.0], [2.0, -1.0], [1.0, 0.5]])
+    table = write_table(tmp_path / "q.csv", knots, q)
+    trajectory = JointTrajectory(JointPath(table=str(table), interpolation="quintic"), 2)
+    at_rows = trajectory.samples(knots)
+    np.testing.assert_allclose(at_rows[0], q, atol=1e-15)
+    np.testing.assert_allclose(at_rows[1], 0.0, atol=1e-15)
+    np.testing.assert_allclose(at_rows[2], 0.0, atol=1e-12)
+    middle, velocity, _ = trajectory.sample(2.0)
+    np.testing.assert_allclose(middle, (q[1] + q[2]) / 2, atol=1e-15)
+    np.testing.assert_allclose(velocity, 15 / 8 * (q[2] - q[1]) / 2.0, atol=1e-15)
+
+
+@pytest.mark.parametrize("t", [0.3, 1.7, 2.9])
+def test_quintic_derivatives_are_finite_differences_of_q_ref(tmp_path, t):
+    """dq_ref and ddq_ref of the quintic via points are central differences of q_ref and dq_ref."""
+    table = write_table(tmp_path / "q.csv", np.array([0.0, 1.0, 3.0]), np.array([[0, 1], [2, -1], [1, 0.5]]))
+    trajectory = JointTrajectory(JointPath(table=str(table), interpolation="quintic"), 2)
+    np.testing.assert_allclose(
+        trajectory.sample(t)[1], central_differences(lambda s: trajectory.sample(s)[0], t, 1e-6), atol=1e-7
+    )
+    np.testing.assert_allclose(
+        trajectory.sample(t)[2], central_differences(lambda s: trajectory.sample(s)[1], t, 1e-6), atol=1e-6
+    )
+
+
+def test_an_unknown_interpolation_is_refused():
+    """interpolation = "linear" is a ParameterError naming the field and the two choices."""
+    with pytest.raises(
+        ParameterError, match="interpolation = 'linear' is invalid: expected 'spline' or 'quintic'"
+    ):
+        JointPath(interpolation="linear")

@@ -34,14 +34,17 @@ def test_outputs_are_the_model_at_the_fmus_time(open_fmu_instance, arm6dof_fmus,
         fmu.slave.doStep(t, 0.05)
 
 
-def test_a_table_start_value_drives_the_outputs(open_fmu_instance, arm6dof_fmus, tmp_path):
-    """table = an absolute CSV path: the outputs are that table's spline (the model on the same file)."""
+@pytest.mark.parametrize("interpolation", ["spline", "quintic"])
+def test_a_table_start_value_drives_the_outputs(open_fmu_instance, arm6dof_fmus, tmp_path, interpolation):
+    """table = an absolute CSV path: the outputs are that table's interpolant (the model on the same file)."""
     times = np.linspace(0.0, 2.0, 21)
     q = np.column_stack([np.sin(times + j) for j in range(6)])
     table = tmp_path / "q.csv"
     np.savetxt(table, np.column_stack([times, q]), delimiter=",", header="t,q1,q2,q3,q4,q5,q6", comments="")
-    fmu = open_fmu_instance(arm6dof_fmus["JointTrajectory"], "reference", {"table": str(table)})
-    model = JointTrajectory(JointPath(table=str(table)), 6)
+    fmu = open_fmu_instance(
+        arm6dof_fmus["JointTrajectory"], "reference", {"table": str(table), "interpolation": interpolation}
+    )
+    model = JointTrajectory(JointPath(table=str(table), interpolation=interpolation), 6)
     fmu.slave.doStep(0.0, 0.73)
     for name, value in zip(("q_ref", "dq_ref", "ddq_ref"), model.sample(0.73), strict=True):
         np.testing.assert_allclose(fmu.get(name), value, atol=1e-14, rtol=0)

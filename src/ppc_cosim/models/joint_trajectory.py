@@ -7,9 +7,11 @@ Sines (the default), per joint i, f in Hz:
     ddq_ref,i(t) = -(2 pi f_i)^2 amplitude_i sin(2 pi f_i t + phase_angle_i)
 
 Table (``table`` names a CSV file): rows ``t, q_1, ..., q_n`` (s, rad; one optional header
-line), interpolated by the natural cubic spline of :mod:`ppc_cosim.models.spline`: q_ref is C2
-and dq_ref, ddq_ref are the exact derivatives of the interpolant (ddq_ref = 0 at the first and
-last row). The table must cover the experiment: there is no extrapolation. Plain numpy; the
+line), interpolated (:mod:`ppc_cosim.models.spline`) by the natural cubic spline through the rows
+(``interpolation = "spline"``: ddq_ref = 0 at the first and last row) or by rest-to-rest quintics
+between them (``"quintic"``: via points, dq_ref = ddq_ref = 0 at every row). Either way q_ref is
+C2 and dq_ref, ddq_ref are the exact derivatives of the interpolant. The table must cover the
+experiment: there is no extrapolation. Plain numpy; the
 ``JointTrajectory`` FMU (plant_fmu/joint_trajectory_slave.py) publishes it, docs/robots.md.
 """
 
@@ -25,9 +27,15 @@ import numpy as np
 from ..errors import ParameterError, PpcCosimError
 from .laws.common import check_elements
 from .params import finite, parameter, vector
-from .spline import NaturalCubicSpline
+from .spline import NaturalCubicSpline, QuinticViaPoints, TableInterpolant
 
-__all__ = ["JointPath", "JointTrajectory", "read_joint_table"]
+__all__ = ["INTERPOLATIONS", "JointPath", "JointTrajectory", "read_joint_table"]
+
+INTERPOLATIONS: dict[str, type[TableInterpolant]] = {
+    "spline": NaturalCubicSpline,
+    "quintic": QuinticViaPoints,
+}
+"""How a table is interpolated, by the ``interpolation`` parameter."""
 
 _SPAN_TOLERANCE = 1e-9
 """Relative slack (times max(1, |t|)) at the ends of a table, for t = t0 + k h rounding."""
@@ -56,6 +64,12 @@ class JointPath:
         "CSV file of rows t, q_1..q_n (s, rad), absolute or relative to the resources folder;"
         " empty: the sines",
     )
+    interpolation: str = parameter(
+        "spline",
+        None,
+        "How the table is interpolated: 'spline' (natural cubic spline through the rows) or"
+        " 'quintic' (rest-to-rest quintics between rows: dq_ref = ddq_ref = 0 at each row)",
+    )
 
     def __post_init__(self) -> None:
         for name in ("offset", "amplitude", "phase_angle"):
@@ -63,6 +77,8 @@ class JointPath:
         check_elements("frequency", self.frequency, minimum=0.0, strict=False)
         if not isinstance(self.table, str):
             raise ParameterError("table", self.table, "a file name (a string; empty for the sines)")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ParameterError("interpolation", self.interpolation, "'spline' or 'quintic'")
 
 
 def _joint_values(params: JointPath, n: int) -> tuple[np.ndarray, ...]:
@@ -119,12 +135,12 @@ class JointTrajectory:
     def __init__(self, params: JointPath, n: int, base: Path | None = None) -> None:
         self.params = params
         self.n = n
-        self.spline: NaturalCubicSpline | None = None
+        self.spline: TableInterpolant | None = None
         self.table_path: Path | None = None
         if params.table:
             path = Path(params.table)
             self.table_path = path if path.is_absolute() or base is None else base / path
-            self.spline = NaturalCubicSpline(*read_joint_table(self.table_path, n))
+            self.spline = INTERPOLATIONS[params.interpolation](*read_joint_table(self.table_path, n))
         else:
             self.offset, self.amplitude, self.omega, self.phase = _joint_values(params, n)
 

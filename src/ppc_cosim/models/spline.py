@@ -1,4 +1,9 @@
-"""Natural cubic spline through (t_k, y_k) with its exact first and second derivatives (plain numpy).
+"""Interpolants of a table (t_k, y_k) with their exact first and second derivatives (plain numpy).
+
+:class:`NaturalCubicSpline` passes through the rows with y'' = 0 at the ends;
+:class:`QuinticViaPoints` goes from row to row at rest (y' = y'' = 0 at every row).
+
+Natural cubic spline:
 
 On [t_k, t_k+1], with h = t_k+1 - t_k, A = (t_k+1 - t) / h, B = (t - t_k) / h and
 M_k = y''(t_k):
@@ -16,31 +21,51 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["NaturalCubicSpline"]
+__all__ = ["NaturalCubicSpline", "QuinticViaPoints", "TableInterpolant"]
 
 
-class NaturalCubicSpline:
-    """The C2 piecewise cubic through ``values`` (N, m) at the increasing ``knots`` (N,), N >= 2."""
+def _checked_table(knots: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(knots, values) as float arrays; ValueError unless >= 2 strictly increasing knots, a row each."""
+    knots, values = np.asarray(knots, dtype=float), np.asarray(values, dtype=float)
+    if knots.ndim != 1 or knots.size < 2 or not np.all(np.diff(knots) > 0):
+        raise ValueError("the knots must be at least 2 strictly increasing times")
+    if values.shape[0] != knots.size:
+        raise ValueError("one row of values per knot")
+    return knots, values
+
+
+class TableInterpolant:
+    """Rows (t_k, y_k) and the segment [t_k, t_k+1] of any time."""
 
     def __init__(self, knots: np.ndarray, values: np.ndarray) -> None:
-        self.knots = np.asarray(knots, dtype=float)
-        self.values = np.asarray(values, dtype=float)
-        if self.knots.ndim != 1 or self.knots.size < 2 or not np.all(np.diff(self.knots) > 0):
-            raise ValueError("the knots must be at least 2 strictly increasing times")
-        if self.values.shape[0] != self.knots.size:
-            raise ValueError("one row of values per knot")
-        self.second = _natural_second_derivatives(self.knots, self.values)
+        self.knots, self.values = _checked_table(knots, values)
 
     @property
     def span(self) -> tuple[float, float]:
-        """(first knot, last knot): where the spline is defined."""
+        """(first knot, last knot): where the interpolant is defined."""
         return float(self.knots[0]), float(self.knots[-1])
+
+    def segments(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times (N,), segment index k (N,), segment length h (N, 1)) of every element of ``times``."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        k = np.clip(np.searchsorted(self.knots, times, side="right") - 1, 0, self.knots.size - 2)
+        return times, k, (self.knots[k + 1] - self.knots[k])[:, None]
+
+    def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # pragma: no cover
+        """(y, y', y'') at every element of ``times`` (within :attr:`span`): three (len(times), m) arrays."""
+        raise NotImplementedError
+
+
+class NaturalCubicSpline(TableInterpolant):
+    """The C2 piecewise cubic through ``values`` (N, m) at the increasing ``knots`` (N,), N >= 2."""
+
+    def __init__(self, knots: np.ndarray, values: np.ndarray) -> None:
+        super().__init__(knots, values)
+        self.second = _natural_second_derivatives(self.knots, self.values)
 
     def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y, y', y'') at every element of ``times`` (within :attr:`span`): three (len(times), m) arrays."""
-        times = np.atleast_1d(np.asarray(times, dtype=float))
-        k = np.clip(np.searchsorted(self.knots, times, side="right") - 1, 0, self.knots.size - 2)
-        h = (self.knots[k + 1] - self.knots[k])[:, None]
+        times, k, h = self.segments(times)
         a = (self.knots[k + 1][:, None] - times[:, None]) / h
         b = 1.0 - a
         y0, y1 = self.values[k], self.values[k + 1]
@@ -48,6 +73,26 @@ class NaturalCubicSpline:
         y = a * y0 + b * y1 + ((a**3 - a) * m0 + (b**3 - b) * m1) * h**2 / 6.0
         dy = (y1 - y0) / h - (3.0 * a**2 - 1.0) * h * m0 / 6.0 + (3.0 * b**2 - 1.0) * h * m1 / 6.0
         ddy = a * m0 + b * m1
+        return y, dy, ddy
+
+
+class QuinticViaPoints(TableInterpolant):
+    """Rest-to-rest quintics between consecutive rows: with s = (t - t_k) / h and d = y_k+1 - y_k,
+
+        y = y_k + d (10 s^3 - 15 s^4 + 6 s^5),  y' = d (30 s^2 - 60 s^3 + 30 s^4) / h,
+        y'' = d (60 s - 180 s^2 + 120 s^3) / h^2,
+
+    so y' = y'' = 0 at every row: C2, passing every row at rest.
+    """
+
+    def evaluate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y, y', y'') at every element of ``times`` (within :attr:`span`): three (len(times), m) arrays."""
+        times, k, h = self.segments(times)
+        s = (times[:, None] - self.knots[k][:, None]) / h
+        d = self.values[k + 1] - self.values[k]
+        y = self.values[k] + d * s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        dy = d * s**2 * (30.0 - 60.0 * s + 30.0 * s**2) / h
+        ddy = d * s * (60.0 - 180.0 * s + 120.0 * s**2) / h**2
         return y, dy, ddy
 
 
