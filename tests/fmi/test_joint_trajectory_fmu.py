@@ -79,3 +79,16 @@ def test_the_paper_arm_has_a_three_joint_joint_trajectory(built_fmus, open_fmu_i
     fmu = open_fmu_instance(built_fmus["JointTrajectory"], "reference")
     assert fmu.sizes["q_ref"] == 3 and fmu.sizes["ee_ref"] == 3
     np.testing.assert_allclose(fmu.get("ee_ref"), robot.ee_position(fmu.get("q_ref")), atol=1e-15)
+
+
+def test_a_restored_state_gives_the_same_outputs(open_fmu_instance, arm6dof_fmus):
+    """Saved at t = 0.3 s and restored after two more steps, the FMU outputs its t = 0.3 s values again."""
+    fmu = open_fmu_instance(arm6dof_fmus["JointTrajectory"], "reference", SINES)
+    for k in range(3):
+        fmu.slave.doStep(k * 0.1, 0.1)
+    saved, before = fmu.slave.getFMUstate(), fmu.get("q_ref", "dq_ref", "ddq_ref", "ee_ref")
+    fmu.slave.doStep(0.3, 0.1)
+    fmu.slave.doStep(0.4, 0.1)
+    assert not np.array_equal(fmu.get("q_ref"), before[:6])
+    fmu.slave.setFMUstate(saved)
+    np.testing.assert_array_equal(fmu.get("q_ref", "dq_ref", "ddq_ref", "ee_ref"), before)

@@ -23,7 +23,7 @@ def outputs(loop) -> dict[str, list[float]]:
 
 def test_every_fmu_declares_state_support(built_fmus):
     """Every FMU's model description says canGetAndSetFMUstate and canSerializeFMUstate."""
-    assert sorted(built_fmus) == sorted(["Manipulator", "Reference", *CONTROLLERS])
+    assert sorted(built_fmus) == sorted(["Manipulator", "Reference", "JointTrajectory", *CONTROLLERS])
     for name, path in built_fmus.items():
         cs = read_model_description(str(path)).coSimulation
         assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate, name
