@@ -22,8 +22,10 @@ PAPER_EQUATIONS = {
     "FTSMC": ("eq. 32",),
     "Reference": ("eq. 33",),
     "Manipulator": ("eq. 9",),
+    "JointTrajectory": (),
 }
-"""The equations of each model in Vo, Truong, Kang (Sensors 2022), as docs/paper-model.md numbers them."""
+"""The equations of each model in Vo, Truong, Kang (Sensors 2022), as docs/paper-model.md numbers them
+(JointTrajectory is not in the paper: its page shows its own formulas, unnumbered)."""
 
 
 class _Cells(HTMLParser):

@@ -40,6 +40,7 @@ EQUATION_SOURCES = {
     "SMC": "ppc_cosim.models.laws.smc",
     "TSMC": "ppc_cosim.models.laws.tsmc",
     "FTSMC": "ppc_cosim.models.laws.ftsmc",
+    "JointTrajectory": "ppc_cosim.models.joint_trajectory",
 }
 """The module whose docstring states each FMU's equations (an indented block, with equation numbers)."""
 

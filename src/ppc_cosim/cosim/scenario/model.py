@@ -231,6 +231,8 @@ class Scenario:
     paper_table4: bool = False
     """The file's ``paper_table4 = true``: one of the paper's scenarios, whose RMS errors are printed
     beside the paper's Table 4."""
+    robot: Path | None = None
+    """The URDF the package's FMUs of this scenario are built for when missing (None: the paper's arm)."""
 
     def instance(self, name: str) -> InstanceSpec:
         """The instance called ``name``."""
