@@ -47,7 +47,8 @@ def test_a_second_command_into_a_busy_folder_is_refused_and_the_first_stays_cons
     np.testing.assert_allclose(frame["time"], np.arange(steps + 1) * 0.001, rtol=0, atol=1e-9)
     (row,) = read_summary(out / "summary.csv")
     assert (row["run"], row["status"], row["rows"]) == ("tiny", "ok", steps + 1)
-    assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "tiny.csv"]  # no lock, no .part left
+    left = sorted(p.name for p in out.iterdir())
+    assert left == ["provenance.toml", "summary.csv", "tiny.csv"]  # no lock, no .part left
     again = ppc_cosim("run", tiny_file(stop=0.5, step=0.01), "--out", out)  # the folder is free again
     assert again.returncode == 0, again.stderr
 

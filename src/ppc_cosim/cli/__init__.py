@@ -42,6 +42,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130."""
     parser = make_parser()
     args = parser.parse_args(argv)
+    args.argv = list(argv) if argv is not None else sys.argv[1:]  # for provenance.toml
     try:
         return int(args.func(args) or 0)
     except PpcCosimError as exc:

@@ -9,7 +9,8 @@ cross-check); docs/comparing.md gives the matching rules, the tolerance and the 
 ``compare DIR [DIR ...]`` prints the summaries of result folders side by side (DIR/summary.csv,
 or the metrics computed from the run CSVs with the default roles plant, reference, controller
 and the paper's envelope); with two folders or more it also compares, signal by signal, the
-runs of the same name with those of the first folder.
+runs of the same name with those of the first folder, and shows where their settings differ (from
+each folder's provenance.toml).
 """
 
 from __future__ import annotations
@@ -208,6 +209,10 @@ def _run_folders(args: argparse.Namespace, folders: list[Path]) -> int:
     print(format_comparison(summaries, metrics))
     if len(folders) < 2:
         return 0
+    from ..cosim.compare import format_settings
+
+    print()
+    print(format_settings(folders))
     settings = _settings(args)
     cache: dict[Path, ResultFile] = {}
     first = _run_csvs(folders[0])

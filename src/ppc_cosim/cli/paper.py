@@ -84,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..cosim.interrupts import command_signals
     from ..cosim.output_dir import locked_output
+    from ..cosim.provenance import Invocation, write_provenance
     from ..cosim.runner import build_missing_fmus, check_limits
     from ..cosim.scenario import load_scenario, plan_runs
 
@@ -105,6 +106,8 @@ def run(args: argparse.Namespace) -> int:
     tables = []
     failed = []
     with command_signals(), locked_output(*targets):
+        for runs, target in zip(plans, targets, strict=True):
+            write_provenance(target, runs, Invocation.from_args(args))
         if jobs > 1:
             per_scenario = _run_parallel(scenarios, plans, targets, jobs, figures)
         else:

@@ -89,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..cosim.engines import engine_named
+    from ..cosim.provenance import Invocation
     from ..cosim.results import format_table4
     from ..cosim.runner import run_scenario
     from ..cosim.scenario import load_scenario
@@ -99,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     )
     engine_named(args.engine).check_scenario(scenario)  # an engine that cannot run it says so first
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    results = run_scenario(scenario, out, engine=args.engine)
+    results = run_scenario(scenario, out, engine=args.engine, invocation=Invocation.from_args(args))
     if args.figures:
         paper_command.draw_figures(results, out / "figures", scenario)
     print(f"{scenario.name}: {len(results)} run(s) into {out} ({scenario.algorithm})")

@@ -25,6 +25,7 @@ from .limits import MAX_STEPS
 from .outcome import Failure, Outcome, ProgressFn
 from .output_dir import locked_output
 from .progress import RunProgress
+from .provenance import Invocation, write_provenance
 from .recording import CsvRecorder, ResultWriteError, RowKeeper
 from .results import metric_columns, summary_row, write_summary
 from .scenario import RunPlan, Scenario, plan_runs
@@ -189,11 +190,13 @@ def run_plans(
     engine: str = "fmpy",
     label: str = "",
     show_progress: bool = True,
+    invocation: Invocation | None = None,
 ) -> list[RunResult]:
     """Run the plans one after the other into ``out_dir``, write summary.csv, show progress on stderr.
 
     Every plan is checked against the limits and the folder locked (OutputError if another process
-    holds it) before the first run. On Ctrl-C or SIGTERM the current run ends as ``interrupted``, no
+    holds it) before the first run; with an ``invocation`` (the command) ``provenance.toml`` is then
+    written (:mod:`.provenance`). On Ctrl-C or SIGTERM the current run ends as ``interrupted``, no
     further run starts (each an ``interrupted`` row), and KeyboardInterrupt is raised after writing
     the summary.
     """
@@ -204,6 +207,8 @@ def run_plans(
     bar = RunProgress(len(plans), label) if show_progress else None
     results: list[RunResult] = []
     with command_signals(), locked_output(out_dir):
+        if invocation is not None:
+            write_provenance(out_dir, plans, invocation, engine)
         try:
             for plan in plans:
                 if bar:
@@ -364,10 +369,16 @@ def _stop_workers(pool: Any) -> None:
 
 
 def run_scenario(
-    scenario: Scenario, out_dir: str | Path, engine: str = "fmpy", label: str = "", show_progress: bool = True
+    scenario: Scenario,
+    out_dir: str | Path,
+    engine: str = "fmpy",
+    label: str = "",
+    show_progress: bool = True,
+    invocation: Invocation | None = None,
 ) -> list[RunResult]:
-    """Validate every run of ``scenario`` against its FMUs, then run them all into ``out_dir``."""
-    return run_plans(plan_runs(scenario), out_dir, engine, label, show_progress)
+    """Validate every run of ``scenario`` against its FMUs, then run them all into ``out_dir`` (with
+    its provenance.toml if ``invocation`` is given)."""
+    return run_plans(plan_runs(scenario), out_dir, engine, label, show_progress, invocation)
 
 
 def missing_fmus(scenarios: list[Scenario]) -> dict[Path, list[str]]:

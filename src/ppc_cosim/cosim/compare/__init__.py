@@ -6,7 +6,8 @@ Inspector's and the FMI cross-check's CSVs), pairs the signals by normalised nam
 (:mod:`.names`, :mod:`.matching`), puts each compared signal on the reference's time grid
 (:mod:`.grids`), checks it against a tolerance band with an optional tube in time
 (:mod:`.tolerance`) and reports per signal (:mod:`.comparison`, :mod:`.report`,
-:mod:`.figures`). The rules are in docs/comparing.md.
+:mod:`.figures`). Two result folders' settings are compared from their provenance.toml files
+(:mod:`.settings`). The rules are in docs/comparing.md.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from .matching import Matching, Pair, match_signals, parse_maps
 from .names import Pattern, components, normalise
 from .reader import ResultFile, Signal, read_result
 from .report import format_comparison, summary_line, write_table
+from .settings import format_settings, settings_differences
 from .tolerance import DEFAULT_ATOL, DEFAULT_RTOL, ToleranceRules, parse_rules
 
 __all__ = [
@@ -33,11 +35,13 @@ __all__ = [
     "compare_results",
     "components",
     "format_comparison",
+    "format_settings",
     "match_signals",
     "normalise",
     "parse_maps",
     "parse_rules",
     "read_result",
+    "settings_differences",
     "summary_line",
     "write_table",
 ]
