@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 from ..errors import ScenarioError
 
 if TYPE_CHECKING:
+    from ..cosim.plotting import FigureOptions
     from ..cosim.runner import RunResult
     from ..cosim.scenario import RunPlan, Scenario
 
@@ -52,6 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="runs in parallel processes (default: the number of cores; 1 = sequential)",
     )
+    from .plot import add_figure_options
+
+    add_figure_options(parser)
 
 
 def scenarios_dir() -> Path:
@@ -70,13 +74,15 @@ def scenarios_dir() -> Path:
     )
 
 
-def draw_figures(results: Sequence[RunResult], out_dir: Path, scenario: Scenario) -> list[Path]:
-    """Figures of the completed runs among ``results`` into ``out_dir``."""
+def draw_figures(
+    results: Sequence[RunResult], out_dir: Path, scenario: Scenario, options: FigureOptions | None = None
+) -> list[Path]:
+    """Figures of the completed runs among ``results`` into ``out_dir`` (PNG at 120 dpi by default)."""
     from ..cosim.figures import make_figures
     from ..cosim.results import read_run_csv
 
     frames = {r.name: read_run_csv(r.csv) for r in results if r.ok and r.csv is not None}
-    return make_figures(frames, out_dir, scenario.metrics)
+    return make_figures(frames, out_dir, scenario.metrics, options)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -87,7 +93,9 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.provenance import Invocation, write_provenance
     from ..cosim.runner import build_missing_fmus, check_limits
     from ..cosim.scenario import load_scenario, plan_runs
+    from .plot import figure_options
 
+    options = figure_options(args)
     folder = scenarios_dir()
     scenarios = [
         load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=args.fmus)
@@ -109,11 +117,13 @@ def run(args: argparse.Namespace) -> int:
         for runs, target in zip(plans, targets, strict=True):
             write_provenance(target, runs, Invocation.from_args(args))
         if jobs > 1:
-            per_scenario = _run_parallel(scenarios, plans, targets, jobs, figures)
+            per_scenario = _run_parallel(scenarios, plans, targets, jobs, figures, options)
         else:
             per_scenario = _run_sequential(scenarios, plans, targets)
         for k, (scenario, results, target) in enumerate(zip(scenarios, per_scenario, targets, strict=True)):
-            drawn = figures[k] if k in figures else draw_figures(results, target / "figures", scenario)
+            drawn = (
+                figures[k] if k in figures else draw_figures(results, target / "figures", scenario, options)
+            )
             print(f"{scenario.name}: CSVs and summary.csv in {target}, {len(drawn)} figures in figures/")
             tables.append(_table4(scenario, results))
             failed += [r for r in results if not r.ok]
@@ -142,6 +152,7 @@ def _run_parallel(
     targets: list[Path],
     jobs: int,
     figures: dict[int, list[Path]],
+    options: FigureOptions,
 ) -> list[list[RunResult]]:
     """All runs in one pool of ``jobs`` processes (so both cores stay busy); each scenario's summary
     and figures as soon as its last run ends, while the other runs go on (no figures once
@@ -162,7 +173,7 @@ def _run_parallel(
             chunk = [finished[i] for i, o in enumerate(owner) if o == k]
             write_summary(targets[k] / "summary.csv", [r.summary for r in chunk])
             if all(r.status != "interrupted" for r in chunk):
-                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k])
+                figures[k] = draw_figures(chunk, targets[k] / "figures", scenarios[k], options)
 
     flat = run_jobs_parallel(pairs, jobs, label="paper", on_result=scenario_done)
     return [[r for r, o in zip(flat, owner, strict=True) if o == k] for k in range(len(plans))]

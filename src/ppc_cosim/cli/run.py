@@ -22,6 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file (TOML, see docs/scenarios.md)")
     add_scenario_options(parser)
     parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
+    from .plot import add_figure_options
+
+    add_figure_options(parser)
 
 
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:
@@ -94,7 +97,9 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
+    from .plot import figure_options
 
+    options = figure_options(args)  # a bad --figure-format is refused before anything runs
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus
     )
@@ -102,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / scenario.name
     results = run_scenario(scenario, out, engine=args.engine, invocation=Invocation.from_args(args))
     if args.figures:
-        paper_command.draw_figures(results, out / "figures", scenario)
+        paper_command.draw_figures(results, out / "figures", scenario, options)
     print(f"{scenario.name}: {len(results)} run(s) into {out} ({scenario.algorithm})")
     print(format_table4([r.summary for r in results], "RMS end-effector error (paper eq. 34), m"))
     failed = [r for r in results if not r.ok]
