@@ -45,3 +45,18 @@ def test_zip_folder_names_the_files_relative_and_sorted(tmp_path):
     with zipfile.ZipFile(tmp_path / "out.zip") as written:
         assert written.namelist() == ["a/deep/x.txt", "b/y.txt", "z.txt"]
         assert written.read("a/deep/x.txt") == b"x"
+
+
+def test_two_writers_of_one_archive_stage_separate_files(tmp_path):
+    """Two atomic_zip blocks open on one path at once stage two different files; each completes, the
+    last to close wins, and no staged file is left."""
+    path = tmp_path / "out.zip"
+    with atomic_zip(path) as first:
+        first.writestr("a.txt", b"first")
+        with atomic_zip(path) as second:
+            second.writestr("a.txt", b"second")
+            staged = sorted(p.name for p in tmp_path.iterdir())
+        assert len(staged) == 2 and all(name.startswith("out.zip.") for name in staged)
+    with zipfile.ZipFile(path) as written:
+        assert written.read("a.txt") == b"first"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.zip"]

@@ -38,8 +38,35 @@ def make_parser() -> argparse.ArgumentParser:
     return parser
 
 
+SIGPIPE_STATUS = 141
+"""The exit status of a command whose standard output was closed (128 + SIGPIPE, as a shell reports it)."""
+
+
+def _stdout_closed() -> bool:
+    """True if the reader of standard output has gone (a pipe into ``head`` that has ended)."""
+    import select
+
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & select.POLLERR for _, events in poller.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll (Windows), stdout not a real file
+        return False
+
+
+def _end_quietly() -> int:
+    """Point standard output at /dev/null (so the interpreter's final flush cannot fail) and give 141."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return SIGPIPE_STATUS
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130."""
+    """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130, a closed
+    standard output (``ppc-cosim compare ... | head``) ends quietly with 141."""
     parser = make_parser()
     args = parser.parse_args(argv)
     args.argv = list(argv) if argv is not None else sys.argv[1:]  # for provenance.toml
@@ -51,3 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"ppc-cosim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        if not _stdout_closed():
+            raise
+        return _end_quietly()

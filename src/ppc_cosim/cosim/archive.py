@@ -12,6 +12,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from .output_dir import part_path
+
 __all__ = ["atomic_zip", "zip_folder"]
 
 
@@ -19,13 +21,15 @@ __all__ = ["atomic_zip", "zip_folder"]
 def atomic_zip(path: str | Path) -> Iterator[zipfile.ZipFile]:
     """A deflated :class:`zipfile.ZipFile` whose content replaces ``path`` when the block ends.
 
-    The archive is written to ``<path>.part`` (its parent folder created if
-    need be) and moved onto ``path`` with ``os.replace`` once closed; if the
-    block raises, the staged file is removed and ``path`` is left as it was.
+    The archive is written to a name of its own, ``<path>.PID-XXXXXX.part``
+    (:func:`~.output_dir.part_path`; its parent folder created if need be), so two
+    processes writing the same archive do not share a file, and moved onto ``path``
+    with ``os.replace`` once closed; if the block raises, the staged file is removed
+    and ``path`` is left as it was.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    staged = path.with_name(path.name + ".part")
+    staged = part_path(path)
     try:
         with zipfile.ZipFile(staged, "w", zipfile.ZIP_DEFLATED) as archive:
             yield archive

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,8 +30,9 @@ from .scenario import MetricsSpec
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-__all__ = ["make_figures"]
+__all__ = ["draw_figures", "make_figures"]
 
 
 def _columns(frame: pd.DataFrame, instance: str | None, variable: str) -> np.ndarray | None:
@@ -60,17 +61,22 @@ def make_figures(
 ) -> list[Path]:
     """Draw the figures of ``runs`` ({run name: DataFrame of its CSV}) into ``out_dir``; return the files."""
     out = figure_folder(out_dir)
+    written: list[Path] = []
+    for stem, fig in draw_figures(runs, spec):
+        written += save_figure(fig, out, stem, options)
+    return written
+
+
+def draw_figures(runs: Runs, spec: MetricsSpec) -> list[tuple[str, Figure]]:
+    """(file stem, open matplotlib Figure) of every figure of ``runs``; the caller saves or closes them."""
     if not runs:
         return []
     colours = {name: f"C{i}" for i, name in enumerate(runs)}
-    written: list[Path] = []
-    for stem, fig in (
+    return [
         *_joint_error_figures(runs, spec, colours),
         *_end_effector_figures(runs, spec, colours),
         *_torque_figure(runs, spec, colours),
-    ):
-        written += save_figure(fig, out, stem, options)
-    return written
+    ]
 
 
 def _joint_count(runs: Runs, spec: MetricsSpec) -> int:
@@ -78,7 +84,7 @@ def _joint_count(runs: Runs, spec: MetricsSpec) -> int:
     return q_ref.shape[1] if q_ref is not None else 0
 
 
-def _joint_error_figures(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Any]]:
+def _joint_error_figures(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Figure]]:
     """Figs 3-5: per joint, e_j(t) with the envelope (and the late inset), and |e_j(t)| in log scale."""
     plt = pyplot()
     errors = {}
@@ -135,7 +141,7 @@ def _draw_envelope(
     log_ax.plot(t, max(spec.du, spec.dl) * psi, "k--", lw=0.8, label="envelope")
 
 
-def _end_effector_figures(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Any]]:
+def _end_effector_figures(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Figure]]:
     """Figs 6-7 (3-D and per axis) and Fig. 8 (per-axis Cartesian errors)."""
     plt = pyplot()
     first = next(iter(runs.values()))
@@ -184,7 +190,7 @@ def _end_effector_figures(runs: Runs, spec: MetricsSpec, colours: dict[str, str]
     return [("ee_tracking_3d", fig), ("ee_tracking_axes", fig7), ("ee_errors", fig8)]
 
 
-def _torque_figure(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Any]]:
+def _torque_figure(runs: Runs, spec: MetricsSpec, colours: dict[str, str]) -> list[tuple[str, Figure]]:
     """Fig. 9: one column per run, one row per joint; the panels of a row share their y-scale."""
     plt = pyplot()
     found = {name: _columns(frame, spec.controller, "tau") for name, frame in runs.items()}

@@ -166,10 +166,18 @@ def _metrics_entry(plan: RunPlan) -> dict[str, Any]:
     return {k: _plain(v) for k, v in dataclasses.asdict(plan.metrics).items() if v is not None}
 
 
-def _run_entry(plan: RunPlan, descriptions: ModelDescriptions) -> dict[str, Any]:
+def _scenario_files(plans: Sequence[RunPlan]) -> dict[str, Any]:
+    """``scenario``: the one scenario file (path, SHA-256) of the runs, or ``scenarios``: each, by name."""
+    files = list(dict.fromkeys(Path(plan.scenario) for plan in plans))
+    if len(files) == 1:
+        return {"scenario": _file_entry(files[0])}
+    return {"scenarios": _keyed_by_name(files, _file_entry)}
+
+
+def _run_entry(plan: RunPlan, descriptions: ModelDescriptions, name_scenario: bool) -> dict[str, Any]:
     e = plan.experiment
     return {
-        "scenario": str(Path(plan.scenario).resolve()),
+        **({"scenario": str(Path(plan.scenario).resolve())} if name_scenario else {}),
         "algorithm": plan.algorithm,
         "start": e.start,
         "stop": e.stop,
@@ -188,6 +196,7 @@ def provenance_data(
     """The provenance mapping of ``plans`` (run names unique); ``created`` an ISO 8601 UTC time (now)."""
     stamp = created or datetime.now(UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
     guids = {spec.fmu: spec.guid for plan in plans for spec in plan.instances}
+    several = len({Path(plan.scenario) for plan in plans}) > 1  # then each run names its own
     descriptions = ModelDescriptions()
 
     def fmu_entry(path: Path) -> dict[str, Any]:
@@ -200,9 +209,9 @@ def provenance_data(
         "engine": engine,
         "command": {"argv": list(invocation.argv), "options": dict(invocation.options)},
         "versions": package_versions(),
-        "scenarios": _keyed_by_name([plan.scenario for plan in plans], _file_entry),
+        **_scenario_files(plans),
         "fmus": _keyed_by_name(list(guids), fmu_entry),
-        "runs": {plan.name: _run_entry(plan, descriptions) for plan in plans},
+        "runs": {plan.name: _run_entry(plan, descriptions, several) for plan in plans},
     }
 
 
