@@ -1,4 +1,4 @@
-"""How a result folder was made: ``OUT/provenance.toml``, written beside the CSVs (docs/scenarios.md).
+"""How a result folder was made: ``OUT/provenance.toml``, written beside the CSVs (docs/provenance.md).
 
 :func:`write_provenance` takes the resolved run plans, so whatever changed a run (the scenario
 file, its ``run_start``, a command-line override) is recorded as the value the FMUs were given. The
@@ -225,7 +225,7 @@ def write_provenance(
     """Write ``OUT/provenance.toml`` for the resolved ``plans`` (atomically); its path."""
     folder = prepare_folder(out_dir)
     path = folder / PROVENANCE_NAME
-    text = "# How this folder was made (ppc-cosim; docs/scenarios.md, 'provenance.toml')\n"
+    text = "# How this folder was made (ppc-cosim; docs/provenance.md)\n"
     text += dumps(provenance_data(plans, invocation or Invocation(), engine, created))
     part = part_path(path)
     try:
