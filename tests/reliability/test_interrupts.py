@@ -42,7 +42,7 @@ def test_a_second_ctrl_c_inside_an_fmu_step_is_an_interrupted_run(
     (row,) = read_summary(out / "summary.csv")
     assert row["status"] == "interrupted"
     assert str(row["message"]).startswith("run slow: interrupted at t = ") and "\n" not in str(row["message"])
-    assert sorted(p.name for p in out.iterdir()) == ["slow.failed.csv", "summary.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["provenance.toml", "slow.failed.csv", "summary.csv"]
     assert len(pd.read_csv(out / "slow.failed.csv")) == row["rows"]
     assert row["rows"] < 250  # it stopped at once, not at the end of the chunk
 
@@ -61,7 +61,7 @@ def test_sigterm_during_a_run_stops_it_like_a_first_ctrl_c(tiny_file, start_ppc_
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     _no_traceback(err)
-    assert sorted(p.name for p in out.iterdir()) == ["long.failed.csv", "summary.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["long.failed.csv", "provenance.toml", "summary.csv"]
     (row,) = read_summary(out / "summary.csv")
     assert row["status"] == "interrupted" and row["rows"] == len(pd.read_csv(out / "long.failed.csv"))
     assert 10 < row["rows"] < 1_000_001

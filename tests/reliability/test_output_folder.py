@@ -107,7 +107,7 @@ def test_a_full_disk_keeps_the_complete_rows_a_summary_row_and_exits_1(tiny_file
     *_, line, closing = done.stderr.strip().splitlines()  # the run's failure, then the command's line
     assert line.startswith(f"ppc-cosim run: run tiny: cannot write {out / 'tiny.csv'}: File too large;")
     assert closing.endswith(f"1 of 1 run(s) did not complete (summary.csv in {out})")
-    assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "tiny.failed.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["provenance.toml", "summary.csv", "tiny.failed.csv"]
     text = (out / "tiny.failed.csv").read_text(encoding="utf-8")
     assert text.endswith("\n") and 0 < len(text) <= 1_000_000
     lines = text.splitlines()

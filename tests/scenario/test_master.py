@@ -91,7 +91,7 @@ def test_failing_fmu_keeps_rows_and_exits_non_zero(
     code = main(["run", str(write_scenario(text)), "--out", str(out)])
     err = capsys.readouterr().err
     assert code == 1
-    assert sorted(p.name for p in out.iterdir()) == ["failing.failed.csv", "summary.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["failing.failed.csv", "provenance.toml", "summary.csv"]
     frame = pd.read_csv(out / "failing.failed.csv")
     np.testing.assert_allclose(frame["time"], np.arange(6) * 0.01, rtol=0, atol=1e-15)
     np.testing.assert_allclose(frame["integrator.x"], 1.0 + np.arange(6) * 0.01, rtol=1e-14)
@@ -214,7 +214,7 @@ def test_sigint_flushes_rows_and_exits_130(tiny_dir, tiny_scenario_text, write_s
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
-    assert sorted(p.name for p in out.iterdir()) == ["long.failed.csv", "summary.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["long.failed.csv", "provenance.toml", "summary.csv"]
     frame = pd.read_csv(out / "long.failed.csv")
     assert 10 < len(frame) < 1_000_001
     np.testing.assert_allclose(frame["time"], np.arange(len(frame)) * 0.001, rtol=0, atol=1e-9)
