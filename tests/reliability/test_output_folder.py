@@ -47,7 +47,8 @@ def test_a_second_command_into_a_busy_folder_is_refused_and_the_first_stays_cons
     np.testing.assert_allclose(frame["time"], np.arange(steps + 1) * 0.001, rtol=0, atol=1e-9)
     (row,) = read_summary(out / "summary.csv")
     assert (row["run"], row["status"], row["rows"]) == ("tiny", "ok", steps + 1)
-    assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "tiny.csv"]  # no lock, no .part left
+    left = sorted(p.name for p in out.iterdir())
+    assert left == ["provenance.toml", "summary.csv", "tiny.csv"]  # no lock, no .part left
     again = ppc_cosim("run", tiny_file(stop=0.5, step=0.01), "--out", out)  # the folder is free again
     assert again.returncode == 0, again.stderr
 
@@ -106,7 +107,7 @@ def test_a_full_disk_keeps_the_complete_rows_a_summary_row_and_exits_1(tiny_file
     *_, line, closing = done.stderr.strip().splitlines()  # the run's failure, then the command's line
     assert line.startswith(f"ppc-cosim run: run tiny: cannot write {out / 'tiny.csv'}: File too large;")
     assert closing.endswith(f"1 of 1 run(s) did not complete (summary.csv in {out})")
-    assert sorted(p.name for p in out.iterdir()) == ["summary.csv", "tiny.failed.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["provenance.toml", "summary.csv", "tiny.failed.csv"]
     text = (out / "tiny.failed.csv").read_text(encoding="utf-8")
     assert text.endswith("\n") and 0 < len(text) <= 1_000_000
     lines = text.splitlines()

@@ -25,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_options(parser)
     add_start_options(parser)
     parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
+    from .plot import add_figure_options
+
+    add_figure_options(parser)
 
 
 def add_scenario_options(parser: argparse.ArgumentParser) -> None:
@@ -95,20 +98,23 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..cosim.engines import engine_named
+    from ..cosim.provenance import Invocation
     from ..cosim.run_report import format_run_report
     from ..cosim.runner import build_missing_fmus, run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
+    from .plot import figure_options
 
+    options = figure_options(args)  # a bad --figure-format is refused before anything runs
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus, **start_settings(args)
     )
     engine_named(args.engine).check_scenario(scenario)  # an engine that cannot run it says so first
     out = Path(args.out) if args.out else Path("results") / scenario.name
     build_missing_fmus([scenario])  # the package's FMUs, for the scenario's robot (as paper, tune)
-    results = run_scenario(scenario, out, engine=args.engine)
+    results = run_scenario(scenario, out, engine=args.engine, invocation=Invocation.from_args(args))
     if args.figures:
-        paper_command.draw_figures(results, out / "figures", scenario)
+        paper_command.draw_figures(results, out / "figures", scenario, options)
     print(f"{scenario.name}: {len(results)} run(s) into {out} ({scenario.algorithm})")
     print(format_run_report(scenario, results))
     failed = [r for r in results if not r.ok]
