@@ -25,7 +25,7 @@ HELP = "draw the figures of a result folder again from its run CSVs"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("folder", metavar="DIR", help="a result folder (written by ppc-cosim run or paper)")
-    parser.add_argument("--out", metavar="FIGDIR", help="where the figures go (default: DIR/figures)")
+    parser.add_argument("--out", metavar="DIR", help="where the figures go (default: DIR/figures)")
     add_figure_options(parser)
 
 
