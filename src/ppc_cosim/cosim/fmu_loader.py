@@ -1,10 +1,11 @@
-"""Open one FMU file: check it, read its model description, instantiate an FMU2Slave.
+"""Open one FMU file: check it, read its model description, instantiate an FMU2Slave or FMU3Slave.
 
 :func:`read_fmu_description` is the one place where an FMU file is checked
 (scenario validation and the master both go through it); the robust file
 checks of issue 7 belong there. :func:`open_fmu` extracts the FMU and
 instantiates it with logging on and a logger callback that collects every
-message and echoes warnings and errors to stderr.
+message and echoes warnings and errors to stderr. FMI 3.0 co-simulation FMUs are
+presented scalarised, like FMI 2.0 ones (:mod:`.fmi3_loader`).
 """
 
 from __future__ import annotations
@@ -39,11 +40,12 @@ __all__ = [
     "LogRecord",
     "LoadedFMU",
     "read_fmu_description",
+    "fmi_version",
     "open_fmu",
 ]
 
 STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
-"""fmi2Status values 0..5 as text."""
+"""fmi2Status (and fmi3Status) values 0..5 as text."""
 
 
 def status_label(status: int) -> str:
@@ -53,7 +55,13 @@ def status_label(status: int) -> str:
 
 @dataclass(frozen=True)
 class FmuVariable:
-    """One scalar variable of a model description (only what the master needs)."""
+    """One scalar variable of a model description (only what the master needs).
+
+    An element of an FMI 3.0 array has its array's ``vr``, its one-based, row-major position
+    ``element`` in it and the array's ``size``; a scalar has element 0 and size 1. ``type`` is the
+    FMI 2.0 type name (Real, Integer, ...; :data:`~.fmi3_loader.SCENARIO_TYPE`), ``native_type``
+    the FMI 3.0 one (Float64, Int32, ...; "" for an FMI 2.0 variable).
+    """
 
     name: str
     vr: int
@@ -61,6 +69,9 @@ class FmuVariable:
     causality: str
     variability: str
     start: object = None
+    element: int = 0
+    size: int = 1
+    native_type: str = ""
 
 
 @dataclass(frozen=True)
@@ -71,6 +82,7 @@ class FmuInfo:
     model_identifier: str
     guid: str
     variables: tuple[FmuVariable, ...]
+    fmi_version: str = "2.0"
 
     def by_name(self) -> dict[str, FmuVariable]:
         """{scalar name: variable}."""
@@ -123,30 +135,47 @@ def _check_sizes(path: Path, infos: list[zipfile.ZipInfo]) -> None:
         raise FMUFileError(str(exc)) from None
 
 
-def _check_kind(path: Path) -> None:
-    """Refuse anything but FMI 2.0 co-simulation, from the XML itself (before fmpy parses it)."""
+FMI_VERSIONS = ("2.0", "3.0")
+"""The FMI editions the loader accepts (co-simulation only)."""
+
+
+def _model_root(path: Path) -> ElementTree.Element:
+    """The root element of an FMU's modelDescription.xml (FMUFileError if it is not well-formed)."""
     try:
         with zipfile.ZipFile(path) as archive:
-            root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+            return ElementTree.fromstring(archive.read("modelDescription.xml"))
     except ElementTree.ParseError as exc:
         raise FMUFileError(f"{path}: modelDescription.xml is not well-formed XML: {exc}") from None
+
+
+def fmi_version(path: str | Path) -> str | None:
+    """The fmiVersion of an FMU file's model description ("2.0", "3.0", ...; None if unreadable)."""
+    try:
+        return _model_root(Path(path)).get("fmiVersion")
+    except (OSError, KeyError, zipfile.BadZipFile, FMUFileError):
+        return None
+
+
+def _check_kind(path: Path) -> None:
+    """Refuse anything but FMI 2.0 or 3.0 co-simulation, from the XML itself (before fmpy parses it)."""
+    root = _model_root(path)
     version = root.get("fmiVersion")
-    if version != "2.0":
-        raise FMUFileError(f"{path}: FMI version {version}; expected an FMI 2.0 FMU")
+    if version not in FMI_VERSIONS:
+        raise FMUFileError(f"{path}: FMI version {version}; expected an FMI 2.0 or 3.0 FMU")
     if root.find("CoSimulation") is None:
-        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
+        raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI {version} co-simulation FMU")
 
 
 def read_fmu_description(path: str | Path) -> FmuInfo:
     """Check an FMU file and read its model description (FMUFileError on any problem).
 
-    Requires an FMI 2.0 co-simulation FMU whose archive stays inside its
+    Requires an FMI 2.0 or 3.0 co-simulation FMU whose archive stays inside its
     folder (zip slip is refused before anything is extracted), with a binary
     for this platform, and, for the package's own FMUs, the GUID recorded at
     build time equal to the model description's. This is the single entry
     point for FMU file checks.
     """
-    from fmpy import platform, read_model_description, sharedLibraryExtension
+    from fmpy import platform, platform_tuple, read_model_description, sharedLibraryExtension
 
     path = Path(path)
     if not path.is_file():
@@ -159,12 +188,13 @@ def read_fmu_description(path: str | Path) -> FmuInfo:
         md = read_model_description(path, validate=False)
     except Exception as exc:  # fmpy raises bare exceptions for malformed archives
         raise FMUFileError(f"{path}: cannot read modelDescription.xml: {exc}") from None
-    if md.fmiVersion != "2.0":
-        raise FMUFileError(f"{path}: FMI version {md.fmiVersion}; expected an FMI 2.0 FMU")
+    if md.fmiVersion not in FMI_VERSIONS:
+        raise FMUFileError(f"{path}: FMI version {md.fmiVersion}; expected an FMI 2.0 or 3.0 FMU")
     if md.coSimulation is None:
         raise FMUFileError(f"{path}: a model-exchange-only FMU; expected an FMI 2.0 co-simulation FMU")
     identifier = md.coSimulation.modelIdentifier
-    binary = f"binaries/{platform}/{identifier}{sharedLibraryExtension}"
+    folder = platform if md.fmiVersion == "2.0" else platform_tuple
+    binary = f"binaries/{folder}/{identifier}{sharedLibraryExtension}"
     if binary not in names:
         present = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
         raise FMUFileError(
@@ -180,6 +210,10 @@ def read_fmu_description(path: str | Path) -> FmuInfo:
                 f"{path}: GUID mismatch: modelDescription.xml has {md.guid}, the FMU was built"
                 f" as {built_guid} (the model description belongs to another build)"
             )
+    if md.fmiVersion == "3.0":
+        from .fmi3_loader import scalar_variables
+
+        return FmuInfo(path, identifier, md.guid, scalar_variables(path, md), md.fmiVersion)
     variables = tuple(
         FmuVariable(
             name=v.name,
@@ -208,7 +242,7 @@ class LogRecord:
 
 
 class LoadedFMU:
-    """An instantiated FMU2Slave, its log, and the folder it was extracted to.
+    """An instantiated FMU2Slave (or FMU3Slave, for an FMI 3.0 FMU), its log, and its extraction folder.
 
     ``log`` collects every message; messages with a status of at least
     ``echo_level`` (default WARNING) are also written to ``stream`` (None:
@@ -221,7 +255,6 @@ class LoadedFMU:
         self, info: FmuInfo, instance_name: str, stream: TextIO | None = None, echo_level: int = 1
     ) -> None:
         from fmpy import extract
-        from fmpy.fmi2 import FMU2Slave
 
         self.info = info
         self.instance_name = instance_name
@@ -233,7 +266,7 @@ class LoadedFMU:
         self._key, self._callbacks = _make_callbacks(self)
         try:
             extract(info.path, self._unzip_dir)
-            self.fmu = FMU2Slave(
+            self.fmu = _slave_class(info)(
                 guid=info.guid,
                 unzipDirectory=str(self._unzip_dir),
                 modelIdentifier=info.model_identifier,
@@ -246,21 +279,31 @@ class LoadedFMU:
         self._instantiated = False
         os.environ[STDERR_SWITCH] = "0"  # this host shows every logged message (echo and outcome)
         try:
-            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+            self._instantiate()
         except Exception:
             _SINKS.pop(self._key, None)
             self.fmu.freeLibrary()
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            call = "fmi2Instantiate" if info.fmi_version == "2.0" else "fmi3InstantiateCoSimulation"
             raise FMUFileError(
-                f"{info.path}: fmi2Instantiate failed for instance {instance_name}"
+                f"{info.path}: {call} failed for instance {instance_name}"
                 + (f": {self.log[-1].message}" if self.log else "")
             ) from None
         self._instantiated = True
-        _compensate_pythonfmu_decref(self._unzip_dir)
+
+    def _instantiate(self) -> None:
+        """Instantiate with logging on (pythonfmu3's binary needs no reference-count compensation)."""
+        if self.info.fmi_version == "2.0":
+            self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+            _compensate_pythonfmu_decref(self._unzip_dir)
+        else:
+            from .fmi3_loader import instantiate_cosimulation
+
+            instantiate_cosimulation(self.fmu, self._key)
 
     @property
     def component(self) -> int:
-        """The fmi2Component pointer, as an address (for raw calls)."""
+        """The fmi2Component (fmi3Instance) pointer, as an address (for raw calls)."""
         return self.fmu.component
 
     def _on_message(self, status: int, category: str, message: str) -> None:
@@ -278,7 +321,7 @@ class LoadedFMU:
         return recent[-1].message if recent else "(the FMU logged no message)"
 
     def note_status(self, status: int) -> None:
-        """Remember the worst fmi2Status this instance returned."""
+        """Remember the worst fmi2Status (fmi3Status) this instance returned."""
         self.worst_status = max(self.worst_status, int(status))
 
     @property
@@ -292,13 +335,14 @@ class LoadedFMU:
         return self.worst_status >= 4
 
     def close(self, terminate: bool = True) -> None:
-        """End the instance as FMI 2.0 allows, then remove the extracted files.
+        """End the instance as FMI 2.0 (and FMI 3.0) allows, then remove the extracted files.
 
         Normal or after discard: fmi2Terminate and fmi2FreeInstance. After
         fmi2Error: fmi2FreeInstance only. After fmi2Fatal no FMI function may
         be called, so the instance is left as it is (pythonfmu 0.7.0 has in
         fact already released its Python objects, and freeing it again
-        crashes the process later).
+        crashes the process later). FMI 3.0 says the same of fmi3Terminate,
+        fmi3FreeInstance, fmi3Error and fmi3Fatal.
         """
         if self._instantiated and not self.fatal:
             if terminate and not self.failed:
@@ -360,6 +404,13 @@ def _dispatch(
     a callback per instance would receive every instance's messages; the
     componentEnvironment pointer it forwards tells them apart.
     """
+    route_message(env, instance, status, category, message)
+
+
+def route_message(
+    env: int | None, instance: bytes | None, status: int, category: bytes | None, message: bytes | None
+) -> None:
+    """Give one logged message to the LoadedFMU whose key is ``env``, or show it on stderr."""
     text = (message or b"").decode("utf-8", "replace").strip()
     cat = (category or b"").decode("utf-8", "replace")
     sink = _SINKS.get(int(env or 0))
@@ -424,6 +475,17 @@ def _make_callbacks(sink: LoadedFMU) -> tuple[int, fmi2CallbackFunctions]:
     except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
         pass
     return key, callbacks
+
+
+def _slave_class(info: FmuInfo) -> type:
+    """fmpy's FMU2Slave for an FMI 2.0 FMU, FMU3Slave for an FMI 3.0 one."""
+    if info.fmi_version == "2.0":
+        from fmpy.fmi2 import FMU2Slave
+
+        return FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    return FMU3Slave
 
 
 def open_fmu(

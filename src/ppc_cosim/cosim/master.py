@@ -103,24 +103,46 @@ class _Slot:
             self.check("fmi2GetReal", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
 
 
+def _new_slot(loaded: LoadedFMU, index: int, plan: RunPlan, values: np.ndarray, offset: int) -> _Slot:
+    """The run-time slot of an instance: a _Slot, or for an FMI 3.0 FMU an Fmi3Slot (:mod:`.fmi3_slot`)."""
+    if loaded.info.fmi_version == "2.0":
+        return _Slot(loaded, index, plan, values, offset)
+    from .fmi3_slot import Fmi3Slot
+
+    return Fmi3Slot(loaded, index, plan, values, offset)
+
+
 def _set_start_values(slot: _Slot, plan: RunPlan, index: int) -> None:
+    from .fmi3_slot import Fmi3Slot
+
     try:
-        set_start_values(plan.instances[index].start_values, fmpy_setters(slot.loaded.fmu))
+        if isinstance(slot, Fmi3Slot):
+            slot.set_start_values(plan.instances[index].start_values)
+        else:
+            set_start_values(plan.instances[index].start_values, fmpy_setters(slot.loaded.fmu))
     except StartValueError as exc:
         slot.loaded.note_status(exc.status)
         var, value = exc.variable, exc.value
-        raise _FailureError(slot, f"fmi2Set{var.type} of {var.name} = {value!r}", exc.status) from None
+        call = f"fmi3Set{var.native_type}" if var.native_type else f"fmi2Set{var.type}"
+        raise _FailureError(slot, f"{call} of {var.name} = {value!r}", exc.status) from None
 
 
 def _initialise(slots: list[_Slot], plan: RunPlan, values: np.ndarray) -> None:
-    """Instantiated -> setupExperiment, enterInitializationMode, start values, one transfer, exit."""
+    """Instantiated -> setupExperiment, enterInitializationMode, start values, one transfer, exit
+    (FMI 3.0: enterInitializationMode with the start and stop times, start values, transfer, exit)."""
+    from .fmi3_slot import Fmi3Slot
+
     e = plan.experiment
     for slot in slots:
         slot.mark = len(slot.loaded.log)
-        fn = slot.loaded.fmu.dll.fmi2SetupExperiment
-        slot.check("fmi2SetupExperiment", fn(slot.c, 0, 0.0, e.start, 1, e.stop))
+        if not isinstance(slot, Fmi3Slot):
+            fn = slot.loaded.fmu.dll.fmi2SetupExperiment
+            slot.check("fmi2SetupExperiment", fn(slot.c, 0, 0.0, e.start, 1, e.stop))
     for slot in slots:
-        slot.check("fmi2EnterInitializationMode", slot.loaded.fmu.dll.fmi2EnterInitializationMode(slot.c))
+        if isinstance(slot, Fmi3Slot):
+            slot.enter_initialization_mode(e.start, e.stop)
+        else:
+            slot.check("fmi2EnterInitializationMode", slot.loaded.fmu.dll.fmi2EnterInitializationMode(slot.c))
     for index, slot in enumerate(slots):
         _set_start_values(slot, plan, index)
     for slot in slots:  # one transfer, so the inputs are consistent when initialisation ends
@@ -128,8 +150,12 @@ def _initialise(slots: list[_Slot], plan: RunPlan, values: np.ndarray) -> None:
     for slot in slots:
         slot.set_inputs(values)
     for slot in slots:
-        slot.check("fmi2ExitInitializationMode", slot.loaded.fmu.dll.fmi2ExitInitializationMode(slot.c))
-        _check_logged_errors(slot, "fmi2ExitInitializationMode")
+        if isinstance(slot, Fmi3Slot):
+            slot.exit_initialization_mode()
+            _check_logged_errors(slot, "fmi3ExitInitializationMode")
+        else:
+            slot.check("fmi2ExitInitializationMode", slot.loaded.fmu.dll.fmi2ExitInitializationMode(slot.c))
+            _check_logged_errors(slot, "fmi2ExitInitializationMode")
     for slot in slots:
         slot.read(e.start)
     for slot in slots:
@@ -195,7 +221,7 @@ def simulate(plan: RunPlan, recorder: Recorder | None = None, progress: Progress
             offset = 0
             for index, spec in enumerate(plan.instances):
                 loaded = open_fmu(spec.fmu, spec.name)
-                slots.append(_Slot(loaded, index, plan, values, offset))
+                slots.append(_new_slot(loaded, index, plan, values, offset))
                 offset += len(spec.reads)
             ordered = [slots[i] for i in plan.order]
             _initialise(slots, plan, values)

@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..build import ENTRY_MARKER
-from ..fmu_loader import FmuVariable, hold_stolen_reference
+from ..fmu_loader import FmuVariable, fmi_version, hold_stolen_reference
 from ..interrupts import run_signals
 from ..master import CHUNK, interrupted_message
 from ..outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome
@@ -97,10 +97,22 @@ def _check(algorithm: str, start: float, step: float, where: str) -> None:
         raise EngineError(f"{where}: experiment.step = {step!r} s; expected at least 1 ns")
 
 
+def _refuse_fmi3(fmus: list[tuple[str, Path]]) -> None:
+    """EngineError naming the first FMI 3.0 FMU of (instance, FMU file): libcosimpy 0.0.6 loads FMI 1.0
+    and 2.0 only (its FMI Library build knows no FMI 3.0; adding an FMI 3.0 FMU crashes the process)."""
+    for instance, fmu in fmus:
+        if fmi_version(fmu) == "3.0":
+            raise EngineError(
+                f"{fmu}: instance {instance} is an FMI 3.0 FMU, which the libcosim engine cannot load"
+                " (libcosimpy 0.0.6 loads FMI 1.0 and 2.0 only); use --engine fmpy"
+            )
+
+
 def check_scenario(scenario: Scenario) -> None:
     """Raise EngineError (one line) if libcosim cannot run ``scenario`` or libcosimpy is missing."""
     e = scenario.experiment
     _check(scenario.algorithm, e.start, e.step, str(scenario.path))
+    _refuse_fmi3([(i.name, fmu) for i in scenario.instances for fmu in i.fmus])
     _import_libcosimpy()
 
 
@@ -108,6 +120,7 @@ def check_plan(plan: RunPlan) -> None:
     """Raise EngineError (one line) if libcosim cannot run ``plan``."""
     e = plan.experiment
     _check(plan.algorithm, e.start, e.step, f"{plan.scenario}: run {plan.name}")
+    _refuse_fmi3([(spec.name, spec.fmu) for spec in plan.instances])
 
 
 def _import_libcosimpy() -> ModuleType:

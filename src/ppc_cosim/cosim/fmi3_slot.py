@@ -1,0 +1,210 @@
+"""One FMI 3.0 instance in the master's step loop: the FMI 2.0 slot's attributes, FMI 3.0 calls.
+
+The master's loop calls ``set_real(c, vr, n, ptr)``, ``do_step(c, t, h, flag)`` and
+``get_real(c, vr, n, ptr)`` and checks ``status > 1``; here they are closures over
+fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64. FMI 3.0 sets and gets whole arrays: the
+connected inputs are scattered into an image of every input array they touch (the elements not
+connected keep their start values), and the arrays read are gathered into the master's value
+vector; when the scalars are exactly whole arrays in order, the buffers are the arrays
+themselves. fmi3DoStep's terminateSimulation or earlyReturn (never allowed here) ends the run
+like an error status, with a message saying which. See docs/fmi3.md.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from .fmu_loader import FmuVariable, LoadedFMU
+from .master import _FailureError, _Slot
+from .scenario import RunPlan
+from .start_values import StartValueError
+
+__all__ = ["Fmi3Slot"]
+
+_C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+_FLAGGED = 0x100
+"""Added to fmi3DoStep's status when it set terminateSimulation or earlyReturn (internal)."""
+_CALLS = {"fmi2SetReal": "fmi3SetFloat64", "fmi2GetReal": "fmi3GetFloat64", "fmi2DoStep": "fmi3DoStep"}
+"""The master's loop names the FMI 2.0 call; the message names the FMI 3.0 one."""
+_SETTERS = {
+    "Float64": "setFloat64",
+    "Int32": "setInt32",
+    "Int64": "setInt64",
+    "Boolean": "setBoolean",
+    "String": "setString",
+    "Enumeration": "setInt64",
+}
+"""The FMU3Slave method (fmi3SetX) of each FMI 3.0 type a start value can have."""
+
+
+def _parsed(native_type: str, text: object) -> Any:
+    """A start attribute's text as a value of ``native_type`` (0 / False / "" if absent)."""
+    if native_type == "String":
+        return "" if text is None else str(text)
+    if native_type == "Boolean":
+        return str(text).lower() in ("true", "1")
+    if native_type == "Float64":
+        return 0.0 if text is None else float(str(text))
+    return 0 if text is None else int(str(text))
+
+
+def array_images(variables: Iterable[FmuVariable]) -> dict[int, list[Any]]:
+    """{value reference: the array's (or scalar's) values from the model description's start}."""
+    images: dict[int, list[Any]] = {}
+    for v in variables:
+        image = images.setdefault(v.vr, [None] * v.size)
+        image[max(v.element, 1) - 1] = _parsed(v.native_type, v.start)
+    return images
+
+
+class _Transfer:
+    """The arrays behind a list of scalars: their value references, one buffer of all their elements,
+    and each scalar's position in that buffer."""
+
+    def __init__(self, scalars: Sequence[FmuVariable], images: dict[int, list[Any]]) -> None:
+        self.arrays: list[int] = []
+        for v in scalars:
+            if v.vr not in self.arrays:
+                self.arrays.append(v.vr)
+        self.offsets: dict[int, int] = {}
+        total = 0
+        for vr in self.arrays:
+            self.offsets[vr], total = total, total + len(images[vr])
+        self.vr = (ctypes.c_uint * max(len(self.arrays), 1))(*self.arrays)
+        self.n_vr = len(self.arrays)
+        self.buffer = np.zeros(max(total, 1))
+        self.n_values = total
+        self.ptr = self.buffer.ctypes.data_as(_C_DOUBLE_P)
+        where = [self.offsets[v.vr] + max(v.element, 1) - 1 for v in scalars]
+        self.positions = np.asarray(where, dtype=np.intp)
+        self.whole = len(scalars) == total and bool(np.all(self.positions == np.arange(total)))
+        self.load(images)
+
+    def load(self, images: dict[int, list[Any]]) -> None:
+        """Copy the arrays' current values (``images``) into the buffer."""
+        for vr in self.arrays:
+            self.buffer[self.offsets[vr] : self.offsets[vr] + len(images[vr])] = images[vr]
+
+
+class Fmi3Slot(_Slot):
+    """One FMI 3.0 instance at run time, with the attributes and methods of the master's FMI 2.0 slot
+    (whose ``__init__`` it does not call: every attribute is its own)."""
+
+    def __init__(
+        self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
+    ) -> None:
+        spec = plan.instances[plan_index]
+        self.loaded = loaded
+        self.name = spec.name
+        self.fmu_name = spec.fmu.name
+        self.c = loaded.component
+        self.images = array_images(loaded.info.variables)
+        self.mark = 0
+        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
+        self.n_in = len(spec.inputs)
+        self._inputs = _Transfer(spec.inputs, self.images)
+        self.in_vr = self._inputs.vr
+        self.in_view = self._inputs.buffer[: self.n_in] if self._inputs.whole else np.zeros(self.n_in)
+        self.in_ptr = self.in_view.ctypes.data_as(_C_DOUBLE_P)
+        self.n_read = len(spec.reads)
+        self._reads = _Transfer(spec.reads, self.images)
+        self.read_vr = self._reads.vr
+        self.read_view = values[offset : offset + self.n_read]
+        self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
+        dll = loaded.fmu.dll
+        self.set_real = self._setter(dll.fmi3SetFloat64)
+        self.get_real = self._getter(dll.fmi3GetFloat64)
+        self.do_step = self._stepper(dll.fmi3DoStep)
+        self.flag_detail = ""
+
+    def _setter(self, fmi3_set_float64: Any) -> Callable[[int, Any, int, Any], int]:
+        """set_real(c, vr, n, ptr): the connected inputs' arrays with fmi3SetFloat64."""
+        t = self._inputs
+        staged, positions, full = self.in_view, t.positions, t.buffer
+        scatter = not t.whole
+
+        def set_real(c: int, _vr: Any, _n: int, _ptr: Any) -> int:
+            if scatter:
+                full[positions] = staged
+            return int(fmi3_set_float64(c, t.vr, t.n_vr, t.ptr, t.n_values))
+
+        return set_real
+
+    def _getter(self, fmi3_get_float64: Any) -> Callable[[int, Any, int, Any], int]:
+        """get_real(c, vr, n, ptr): the read arrays with fmi3GetFloat64, into the master's values."""
+        t = self._reads
+        view, positions = self.read_view, t.positions
+        ptr = self.read_ptr if t.whole else t.ptr
+        gather = not t.whole
+
+        def get_real(c: int, _vr: Any, _n: int, _ptr: Any) -> int:
+            status = int(fmi3_get_float64(c, t.vr, t.n_vr, ptr, t.n_values))
+            if gather:
+                t.buffer.take(positions, out=view)
+            return status
+
+        return get_real
+
+    def _stepper(self, fmi3_do_step: Any) -> Callable[[int, float, float, int], int]:
+        """do_step(c, t, h, no_set_state_before): fmi3DoStep; the status, plus _FLAGGED if the FMU
+        set terminateSimulation or earlyReturn (pythonfmu3 0.3.4 never writes earlyReturn or
+        eventHandlingNeeded, so they are False from here on until an FMU sets them)."""
+        event, terminate, early = ctypes.c_bool(False), ctypes.c_bool(False), ctypes.c_bool(False)
+        last = ctypes.c_double(0.0)
+        refs = ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last)
+
+        def do_step(c: int, t: float, h: float, no_set_state_before: int) -> int:
+            status = int(fmi3_do_step(c, t, h, bool(no_set_state_before), *refs))
+            if status > 1 or not (terminate.value or early.value):
+                return status
+            if terminate.value:
+                self.flag_detail = "terminateSimulation = true (the FMU asked to end the simulation)"
+            else:
+                self.flag_detail = f"earlyReturn = true at t = {last.value:.6g} s (not allowed by the master)"
+            return status + _FLAGGED
+
+        return do_step
+
+    def check(self, call: str, status: int, t: float | None = None, detail: str = "") -> None:
+        """Raise the master's failure for error, fatal or discard, or a step the FMU flagged."""
+        if status > 1:
+            if status >= _FLAGGED:
+                status, detail = status - _FLAGGED, self.flag_detail
+            self.loaded.note_status(status)
+            raise _FailureError(self, _CALLS.get(call, call), status, detail, t)
+
+    def set_inputs(self, values: np.ndarray, t: float | None = None) -> None:
+        if self.n_in:
+            np.take(values, self.src, out=self.in_view)
+            self.check("fmi3SetFloat64", self.set_real(self.c, self.in_vr, self.n_in, self.in_ptr), t)
+
+    def read(self, t: float | None = None) -> None:
+        if self.n_read:
+            self.check("fmi3GetFloat64", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
+
+    def enter_initialization_mode(self, start: float, stop: float) -> None:
+        """fmi3EnterInitializationMode(no tolerance, start, stop defined), like FMI 2.0's
+        fmi2SetupExperiment(no tolerance, start, stop) and fmi2EnterInitializationMode."""
+        fn = self.loaded.fmu.dll.fmi3EnterInitializationMode
+        self.check("fmi3EnterInitializationMode", fn(self.c, False, 0.0, start, True, stop))
+
+    def exit_initialization_mode(self) -> None:
+        self.check("fmi3ExitInitializationMode", self.loaded.fmu.dll.fmi3ExitInitializationMode(self.c))
+
+    def set_start_values(self, start_values: Iterable[tuple[FmuVariable, Any]]) -> None:
+        """Each (variable, value) with fmpy's fmi3SetX, in order; an array element sets its whole
+        array (the other elements as they stand: start values set so far, else the model
+        description's). The input arrays' unconnected elements keep these values."""
+        fmu = self.loaded.fmu
+        for var, value in start_values:
+            image = self.images[var.vr]
+            image[max(var.element, 1) - 1] = value
+            try:
+                getattr(fmu, _SETTERS[var.native_type])([var.vr], list(image))
+            except Exception as exc:  # FMPy raises for a status above warning, ctypes for a bad value
+                raise StartValueError(var, value, getattr(exc, "status", 3)) from None
+        self._inputs.load(self.images)
