@@ -78,7 +78,7 @@ def bad_fmus(manipulator: Path, tmp: Path) -> dict[str, tuple[Path, str]]:
             ),
             "expected an FMI 2.0",
         ),
-        "FMI 3.0": (
+        "FMI 3.0 co-simulation without binary": (
             archive_with(
                 tmp / "fmi3.fmu",
                 {
@@ -87,7 +87,14 @@ def bad_fmus(manipulator: Path, tmp: Path) -> dict[str, tuple[Path, str]]:
                     )
                 },
             ),
-            "FMI version 3.0",
+            "binaries/x86_64-linux/m.so is missing",  # FMI 3.0's platform tuple, not FMI 2.0's linux64
+        ),
+        "FMI 3.0 model exchange only": (
+            archive_with(
+                tmp / "fmi3me.fmu",
+                {"modelDescription.xml": MINIMAL_MD.format(version="3.0", extra="", kind=me)},
+            ),
+            "expected an FMI 3.0 co-simulation FMU",
         ),
         "model exchange only": (
             archive_with(
