@@ -287,7 +287,7 @@ class LoadedFMU:
             call = "fmi2Instantiate" if info.fmi_version == "2.0" else "fmi3InstantiateCoSimulation"
             raise FMUFileError(
                 f"{info.path}: {call} failed for instance {instance_name}"
-                + (f": {self.log[-1].message}" if self.log else "")
+                + (f": {' '.join(self.log[-1].message.split())}" if self.log else "")  # one line
             ) from None
         self._instantiated = True
 

@@ -18,7 +18,9 @@ status left alone), and the outcome says which FMU failed, in which call, and
 what it logged, in its message and as fields (:class:`~ppc_cosim.cosim.outcome.Failure`).
 The rows go to the recorder every CHUNK steps from a buffer of CHUNK + 1 rows, so the master's memory
 does not grow with the run. A Ctrl-C or SIGTERM ends the run as ``interrupted`` (at the next chunk; a
-second Ctrl-C at once, :mod:`.interrupts`). See docs/scenarios.md.
+second Ctrl-C at once, :mod:`.interrupts`). An FMI 3.0 FMU runs in the same loop through an
+:class:`~ppc_cosim.cosim.fmi3_slot.Fmi3Slot` (fmi3SetFloat64 / fmi3DoStep / fmi3GetFloat64 of whole
+arrays), so a scenario may mix editions. See docs/scenarios.md and docs/fmi3.md.
 """
 
 from __future__ import annotations
