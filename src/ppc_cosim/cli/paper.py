@@ -5,7 +5,9 @@ controllers) into --out (default results/paper): PPC_STSMC.csv, SMC.csv,
 TSMC.csv, FTSMC.csv, summary.csv and figures/; then scenarios/paper_rk4.toml
 (RK4 plant) into OUT/rk4. Prints Table 4 with the paper's numbers beside the
 measured ones. The FMUs are taken from --fmus (default ./fmus: relative to the
-current folder, like the results); missing ones are built there first. The eight runs go to --jobs
+current folder, like the results); missing ones are built there first. With --fmi 3 they are the
+FMI 3.0 FMUs (default ./fmus3, built by ``ppc-cosim build --fmi 3``); an FMU of the other edition is
+refused. The eight runs go to --jobs
 processes (default: the number of cores), each the same call as a sequential
 run, so the results are identical; a scenario's figures are drawn as soon as
 its last run ends, while the other scenario's runs go on. The two folders are locked while the
@@ -23,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ScenarioError
+from ._fmi_edition import VERSIONS, add_fmi_option, check_edition, default_fmu_folder
 
 if TYPE_CHECKING:
     from ..cosim.runner import RunResult
@@ -38,10 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
     parser.add_argument(
         "--fmus",
-        default="fmus",
+        default=None,
         metavar="DIR",
-        help="FMU folder; missing FMUs are built there (default: fmus)",
+        help="FMU folder; missing FMUs are built there (default: fmus, or fmus3 with --fmi 3)",
     )
+    add_fmi_option(parser)
     parser.add_argument(
         "--stop", type=float, help="stop time in s, overriding the scenarios' 20 s (a quick look)"
     )
@@ -88,11 +92,12 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario, plan_runs
 
     folder = scenarios_dir()
+    fmus = args.fmus if args.fmus is not None else default_fmu_folder(args.fmi)
     scenarios = [
-        load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=args.fmus)
-        for name in SCENARIO_FILES
+        load_scenario(folder / name).with_options(stop=args.stop, fmu_dir=fmus) for name in SCENARIO_FILES
     ]
-    build_missing_fmus(scenarios)
+    build_missing_fmus(scenarios, fmi_version=VERSIONS[args.fmi])
+    check_edition(scenarios, args.fmi)
     plans = [plan_runs(s) for s in scenarios]  # every run of both is validated before any starts
     for plan in (p for runs in plans for p in runs):
         check_limits(plan)

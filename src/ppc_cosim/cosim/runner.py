@@ -383,18 +383,30 @@ def missing_fmus(scenarios: list[Scenario]) -> dict[Path, list[str]]:
     return missing
 
 
-def build_missing_fmus(scenarios: list[Scenario], stream: TextIO | None = None) -> list[Path]:
-    """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``)."""
+def build_missing_fmus(
+    scenarios: list[Scenario], stream: TextIO | None = None, fmi_version: str = "2.0"
+) -> list[Path]:
+    """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``), as
+    FMI 2.0 FMUs or, with ``fmi_version`` "3.0", FMI 3.0 ones (:mod:`.build_fmi3`)."""
     import sys
 
+    from ..models.robots import PAPER_URDF
     from .build import RECIPES, build_fmus
 
+    build: Callable[..., list[Path]] = build_fmus
+    if fmi_version == "3.0":
+        from . import build_fmi3
+
+        build = build_fmi3.build_fmi3_fmus
     known = {r.name for r in RECIPES}
     built: list[Path] = []
+    edition = "" if fmi_version == "2.0" else f"FMI {fmi_version} "
     for folder, names in missing_fmus(scenarios).items():
         buildable = [n for n in names if n in known]
         if not buildable:
             continue
-        print(f"building missing FMUs {', '.join(buildable)} into {folder}", file=stream or sys.stderr)
-        built += build_fmus(folder, names=buildable)
+        print(
+            f"building missing {edition}FMUs {', '.join(buildable)} into {folder}", file=stream or sys.stderr
+        )
+        built += build(folder, PAPER_URDF, names=buildable)
     return built
