@@ -181,6 +181,7 @@ class FmuLoop:
     dq_ref, ddq_ref (their values at t), steps, and its tau goes to the plant; then the plant and
     the reference step. Rows are read at each communication point: every FMU's outputs at t_k
     (a controller's are those of doStep(t_(k-1)), zero or its initial values at t0).
+    ``opener(path, role, initialise=False)`` opens each FMU (default: :class:`FmuInstance`, FMI 2.0).
     """
 
     def __init__(
@@ -189,10 +190,11 @@ class FmuLoop:
         h: float = 1e-3,
         start: float = 0.0,
         sets: Mapping[str, Mapping[str, Any]] | None = None,
+        opener: Callable[..., Any] = FmuInstance,
     ) -> None:
         self.h, self.start, self.sets = h, start, dict(sets or {})
         roles = [role for role in ("plant", "reference", "controller") if role in fmus]
-        self.fmus = {role: FmuInstance(fmus[role], role, initialise=False) for role in roles}
+        self.fmus = {role: opener(fmus[role], role, initialise=False) for role in roles}
         self.plant = self.fmus["plant"]
         self.reference = self.fmus.get("reference")
         self.controller = self.fmus.get("controller")
@@ -270,11 +272,14 @@ class FmuLoop:
 
 @pytest.fixture
 def open_fmu_instance() -> Iterator[Callable[..., FmuInstance]]:
-    """open_fmu_instance(path, name, start=None, initialise=True) -> FmuInstance, closed after the test."""
-    opened: list[FmuInstance] = []
+    """open_fmu_instance(path, name, start=None, initialise=True, opener=FmuInstance) -> an instance of
+    ``opener`` (FMI 2.0 by default), closed after the test."""
+    opened: list[Any] = []
 
-    def make(path: Path, name: str, start: Mapping[str, Any] | None = None, **options) -> FmuInstance:
-        instance = FmuInstance(path, name, start, **options)
+    def make(
+        path: Path, name: str, start: Mapping[str, Any] | None = None, opener: type = FmuInstance, **options
+    ) -> Any:
+        instance = opener(path, name, start, **options)
         opened.append(instance)
         return instance
 

@@ -1,4 +1,4 @@
-"""The package's layers: models, then fmi, then cosim, then cli; a layer imports only those above it."""
+"""The package's layers: models, fmi, fmi3, cosim, cli in that order; a layer imports only those above it."""
 
 import ast
 from pathlib import Path
@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "ppc_cosim"
-LAYERS = ["models", "fmi", "cosim", "cli"]
+LAYERS = ["models", "fmi", "fmi3", "cosim", "cli"]
 
 
 def _imported_layers(path: Path, package_dir: Path = PACKAGE) -> set[str]:
@@ -35,7 +35,7 @@ def _imported_layers(path: Path, package_dir: Path = PACKAGE) -> set[str]:
 
 @pytest.mark.parametrize("layer", LAYERS)
 def test_a_layer_imports_only_the_layers_above_it(layer):
-    """No module of a layer imports a layer below it (models < fmi < cosim < cli)."""
+    """No module of a layer imports a layer below it (models < fmi < fmi3 < cosim < cli)."""
     allowed = set(LAYERS[: LAYERS.index(layer) + 1])
     offenders = {
         str(p.relative_to(PACKAGE)): sorted(_imported_layers(p) - allowed)

@@ -55,16 +55,22 @@ __all__ = [
     "FmuRecipe",
     "LibpythonWarning",
     "RECIPES",
+    "DEFAULT_OUT",
     "build_fmus",
+    "fmi_version_of",
+    "recipes_named",
+    "refuse_other_edition",
+    "staged_robot",
     "libpython",
+    "patch_linux_binary",
     "patchelf_executable",
     "script_path",
 ]
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 
-FMU_SIDE = ("__init__.py", "errors.py", "models", "fmi")
-"""What of :mod:`ppc_cosim` an FMU carries: the models and the FMI plumbing, no orchestration."""
+FMU_SIDE = ("__init__.py", "errors.py", "models", "fmi", "fmi3")
+"""What of :mod:`ppc_cosim` an FMU carries: the models and the FMI plumbing of both editions."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,9 @@ RECIPES: tuple[FmuRecipe, ...] = (
 class LibpythonWarning(UserWarning):
     """The build could not record the libpython dependency: C hosts will not load the FMUs."""
 
+
+DEFAULT_OUT = {"2.0": "fmus", "3.0": "fmus3"}
+"""The default output folder of each FMI edition's FMUs."""
 
 GUID_RESOURCE = "guid.txt"
 """The GUID of the build, kept in resources/ so a host can detect a mismatched modelDescription.xml."""
@@ -157,6 +166,22 @@ def _record_libpython(data: bytes, name: str, support: tuple[Path, Path]) -> byt
         return binary.read_bytes()
 
 
+def patch_linux_binary(
+    contents: dict[str, bytes], fmu: Path, folder: str, support: tuple[Path, Path] | None
+) -> None:
+    """In an FMU's ``contents``, disable the exit hook of the one ``folder*.so`` (and record libpython).
+
+    ``support``: (libpython, patchelf), or None to leave the dependencies alone.
+    """
+    binaries = [n for n in contents if n.startswith(folder) and n.endswith(".so")]
+    if len(binaries) > 1 or (support is not None and not binaries):
+        raise PpcCosimError(f"{fmu}: expected one {folder}*.so, found {binaries}")
+    for name in binaries:
+        contents[name] = disable_exit_hook(contents[name], f"{fmu.name}:{name}")
+        if support is not None:
+            contents[name] = _record_libpython(contents[name], f"{fmu.name}:{name}", support)
+
+
 def _finish_fmu(
     fmu: Path,
     module: str,
@@ -174,13 +199,7 @@ def _finish_fmu(
     with zipfile.ZipFile(fmu) as archive:
         infos = archive.infolist()
         contents = {info.filename: archive.read(info) for info in infos}
-    binaries = [n for n in contents if n.startswith("binaries/linux64/") and n.endswith(".so")]
-    if len(binaries) > 1 or (support is not None and not binaries):
-        raise PpcCosimError(f"{fmu}: expected one binaries/linux64/*.so, found {binaries}")
-    for name in binaries:
-        contents[name] = disable_exit_hook(contents[name], f"{fmu.name}:{name}")
-        if support is not None:
-            contents[name] = _record_libpython(contents[name], f"{fmu.name}:{name}", support)
+    patch_linux_binary(contents, fmu, "binaries/linux64/", support)
     entry = f"{module}_entry"
     contents["resources/slavemodule.txt"] = entry.encode()
     guid = ElementTree.fromstring(contents["modelDescription.xml"]).get("guid", "")
@@ -233,6 +252,49 @@ def _stage_fmu_side(target: Path) -> Path:
     return target
 
 
+def recipes_named(names: list[str] | None) -> list[FmuRecipe]:
+    """The recipes of ``names`` (default: all), in that order; PpcCosimError naming any unknown one."""
+    known = {r.name: r for r in RECIPES}
+    wanted = names or list(known)
+    unknown = [n for n in wanted if n not in known]
+    if unknown:
+        raise PpcCosimError(f"unknown FMU name(s) {unknown}: expected some of {sorted(known)}")
+    return [known[name] for name in wanted]
+
+
+def staged_robot(robot_urdf: Path, folder: Path) -> Path:
+    """``robot_urdf`` checked (it must load) and copied to ``folder/robot.urdf``, the FMUs' resource."""
+    RobotModel.from_urdf(robot_urdf)  # fail early and clearly on a bad description
+    staged = folder / "robot.urdf"  # ppc_cosim.fmi.slave.ROBOT_RESOURCE
+    shutil.copyfile(robot_urdf, staged)
+    return staged
+
+
+def fmi_version_of(fmu: Path) -> str | None:
+    """The ``fmiVersion`` of an FMU file's model description (None if it cannot be read)."""
+    try:
+        with zipfile.ZipFile(fmu) as archive:
+            return ElementTree.fromstring(archive.read("modelDescription.xml")).get("fmiVersion")
+    except (zipfile.BadZipFile, KeyError, OSError, ElementTree.ParseError):
+        return None
+
+
+def refuse_other_edition(out_dir: Path, recipes: list[FmuRecipe], version: str) -> None:
+    """PpcCosimError if ``out_dir`` holds one of the recipes' FMUs of another FMI version.
+
+    The FMI 2.0 and 3.0 FMUs of a model share their file name, so they go to different
+    folders (defaults ``fmus`` and ``fmus3``): a build never overwrites the other edition.
+    """
+    for recipe in recipes:
+        existing = out_dir / f"{recipe.name}.fmu"
+        found = fmi_version_of(existing) if existing.is_file() else None
+        if found is not None and found != version:
+            raise PpcCosimError(
+                f"{existing} is an FMI {found} FMU; build the FMI {version} FMUs into another folder"
+                f" (--out; default {DEFAULT_OUT[version]})"
+            )
+
+
 def build_fmus(
     out_dir: str | Path = "fmus",
     robot_urdf: str | Path = PAPER_URDF,
@@ -250,22 +312,16 @@ def build_fmus(
     libraries) into its ``resources/site-packages`` (:mod:`ppc_cosim.cosim.portable`).
     """
     out_dir = Path(out_dir)
+    recipes = recipes_named(names)
+    refuse_other_edition(out_dir, recipes, "2.0")
     out_dir.mkdir(parents=True, exist_ok=True)
-    robot_urdf = Path(robot_urdf)
-    RobotModel.from_urdf(robot_urdf)  # fail early and clearly on a bad description
-    known = {r.name: r for r in RECIPES}
-    wanted = names or list(known)
-    unknown = [n for n in wanted if n not in known]
-    if unknown:
-        raise PpcCosimError(f"unknown FMU name(s) {unknown}: expected some of {sorted(known)}")
     support = _c_host_support() if c_host else None
     built: list[tuple[Path, str, str]] = []
     with tempfile.TemporaryDirectory(prefix="ppc_cosim_build_") as tmp:
-        staged_robot = Path(tmp) / "robot.urdf"
-        shutil.copyfile(robot_urdf, staged_robot)
+        robot = staged_robot(Path(robot_urdf), Path(tmp))
         staged_core = _stage_fmu_side(Path(tmp) / "ppc_cosim")
-        for name in wanted:
-            built.append(_pythonfmu_build(known[name], [staged_robot, staged_core], out_dir, quiet))
+        for recipe in recipes:
+            built.append(_pythonfmu_build(recipe, [robot, staged_core], out_dir, quiet))
 
     with tempfile.TemporaryDirectory(prefix="ppc_cosim_vendor_") as tmp:
         archives: dict[tuple[tuple[str, Path], ...], tuple[Vendored, Path]] = {}  # one per set of imports

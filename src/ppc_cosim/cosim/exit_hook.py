@@ -23,6 +23,7 @@ nothing: the binary defines ``STB_GNU_UNIQUE`` symbols, so glibc keeps it
 loaded (measured: after ``dlclose`` it is still loaded and the interpreter
 still initialised), and both destructors run only at exit. The patch is
 applied only to the exact code of pythonfmu 0.7.0 (checked by its SHA-256),
+or of pythonfmu3 0.3.4, whose binary has the same two destructors (docs/fmi3.md),
 so any other binary is left alone with a warning.
 """
 
@@ -38,8 +39,13 @@ __all__ = ["EXIT_HOOK", "ExitHookWarning", "disable_exit_hook", "exit_hook_disab
 EXIT_HOOK = "finalizePythonInterpreter"
 """The exported function that pythonfmu's ELF destructor calls."""
 
-_ORIGINAL_SHA256 = "73fb84208087fff925419477b1bf643bed4ebdd50f1f2b82b7577aabce3b77ed"
-"""SHA-256 of the 156 bytes of finalizePythonInterpreter in pythonfmu 0.7.0's linux64 binary."""
+_KNOWN_CODE = {
+    "73fb84208087fff925419477b1bf643bed4ebdd50f1f2b82b7577aabce3b77ed": 4,
+    "e86c0fdbcc6538f97664f7041ae846b403373d35a011c7288f1a9181d9e1ee06": 0,
+}
+"""SHA-256 of finalizePythonInterpreter's code -> where the ``ret`` goes: the 156 bytes of
+pythonfmu 0.7.0's linux64 binary (after its endbr64) and the 137 bytes of pythonfmu3 0.3.4's
+x86_64-linux binary (its first instruction, ``push %rbx``: it has no endbr64)."""
 
 _ENDBR64 = bytes.fromhex("f30f1efa")
 _RET = b"\xc3"
@@ -52,24 +58,26 @@ class ExitHookWarning(UserWarning):
 def exit_hook_disabled(binary: bytes) -> bool:
     """Whether ``finalizePythonInterpreter`` of this binary already returns at once (endbr64; ret)."""
     offset, _ = symbol_file_offset(binary, EXIT_HOOK)
-    return binary[offset : offset + 5] == _ENDBR64 + _RET
+    return binary[offset : offset + 5] == _ENDBR64 + _RET or binary[offset : offset + 1] == _RET
 
 
 def disable_exit_hook(binary: bytes, name: str) -> bytes:
     """``binary`` with ``finalizePythonInterpreter`` made an immediate return (idempotent).
 
-    ``name`` names the binary in the warning given when its code is not pythonfmu 0.7.0's.
+    ``name`` names the binary in the warning given when its code is none of :data:`_KNOWN_CODE`.
     """
     if exit_hook_disabled(binary):
         return binary
     offset, size = symbol_file_offset(binary, EXIT_HOOK)
-    if hashlib.sha256(binary[offset : offset + size]).hexdigest() != _ORIGINAL_SHA256:
+    kept = _KNOWN_CODE.get(hashlib.sha256(binary[offset : offset + size]).hexdigest())
+    if kept is None:
         warnings.warn(
-            f"{name}: {EXIT_HOOK} is not pythonfmu 0.7.0's code; the exit fix was not applied"
+            f"{name}: {EXIT_HOOK} is not pythonfmu 0.7.0's code (nor pythonfmu3 0.3.4's);"
+            " the exit fix was not applied"
             " (a C host may crash at exit: docs/known-issues.md)",
             ExitHookWarning,
             stacklevel=3,
         )
         return binary
-    start = offset + len(_ENDBR64)
+    start = offset + kept
     return binary[:start] + _RET + binary[start + 1 :]

@@ -16,12 +16,20 @@ import sys
 from dataclasses import dataclass
 from importlib import metadata
 
-__all__ = ["ENTRY_MARKER", "ENTRY_TEMPLATE", "EntryFacts", "entry_text"]
+__all__ = [
+    "ENTRY_MARKER",
+    "ENTRY_TEMPLATE",
+    "LIBPYTHON_GLOBAL",
+    "SAY",
+    "THIS_PYTHON",
+    "EntryFacts",
+    "entry_text",
+]
 
 ENTRY_MARKER = "_EXECUTIONS"
 """Name the entry modules define in their globals: they balance pythonfmu themselves."""
 
-ENTRY_TEMPLATE = '''\
+_HEAD = '''\
 """Entry module of the {model} FMU, written by ppc-cosim build (docs/other-tools.md).
 
 pythonfmu imports the module named in slavemodule.txt: this one; then, at
@@ -62,6 +70,10 @@ NUMPY_MINIMUM = {numpy_minimum!r}
 INSTALL = {install!r}
 
 
+'''
+"""The entry module's docstring and constants."""
+
+LIBPYTHON_GLOBAL = """\
 def _make_libpython_global():
     import os
     import sys
@@ -87,6 +99,10 @@ def _make_libpython_global():
         sys.setdlopenflags(flags)
 
 
+"""
+"""``_make_libpython_global()``: re-open the mapped libpython with RTLD_GLOBAL (format template)."""
+
+_BALANCE = """\
 def _balance_pythonfmu_decref():
     executions = globals().get("{marker}", 0)
     globals()["{marker}"] = executions + 1
@@ -96,12 +112,20 @@ def _balance_pythonfmu_decref():
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
 
 
+"""
+"""``_balance_pythonfmu_decref()``: one reference per findClass execution (pythonfmu 0.7.0)."""
+
+THIS_PYTHON = """\
 def _this_python():
     import sys
 
     return "CPython %d.%d.%d (%s)" % (*sys.version_info[:3], sys.prefix)
 
 
+"""
+"""``_this_python()``: the running CPython, for messages (format template)."""
+
+_VENDORED = '''\
 def _use_vendored_packages():
     """Put the vendored packages first on sys.path; a line about the host's numpy if it is too old."""
     import os
@@ -129,6 +153,10 @@ def _use_vendored_packages():
     )
 
 
+'''
+"""``_use_vendored_packages()``: a portable FMU's sys.path and numpy check."""
+
+SAY = """\
 def _say(text):
     import sys
 
@@ -141,6 +169,10 @@ def _say(text):
     return line
 
 
+"""
+"""``_say(text)``: one line on stderr, prefixed with the model's name (format template)."""
+
+_TAIL = """\
 def _failure(error, conflict):
     import sys
 
@@ -170,7 +202,10 @@ except Exception as _error:
     raise _failure(_error, _conflict) from None
 if _conflict and globals()["{marker}"] == 1:
     _say("warning: " + _conflict)
-'''
+"""
+"""``_failure`` and the module's code: import the FMU's class, or report why not."""
+
+ENTRY_TEMPLATE = _HEAD + LIBPYTHON_GLOBAL + _BALANCE + THIS_PYTHON + _VENDORED + SAY + _TAIL
 """Text of ``resources/<script>_entry.py`` (formatted by :func:`entry_text`)."""
 
 

@@ -22,9 +22,9 @@ import numpy as np
 
 from ..models.laws.common import INPUT_NAMES, ControlLaw, ControlOutput
 from ..models.robot import RobotModel
-from .model_slave import ModelSlave, default_joint_vector
+from .model_slave import ModelCore, ModelSlave, default_joint_vector
 
-__all__ = ["ControllerSlave", "default_joint_vector"]
+__all__ = ["ControllerCore", "ControllerSlave", "default_joint_vector"]
 
 _INPUT_TEXT = {
     "q": ("rad", "Measured joint angle"),
@@ -35,12 +35,18 @@ _INPUT_TEXT = {
 }
 
 
-class ControllerSlave(ModelSlave):
+class ControllerCore(ModelCore):
     """Thin FMI adapter of one :class:`~ppc_cosim.models.laws.common.ControlLaw` (set ``law_class``)."""
 
     law_class: ClassVar[type[ControlLaw]]
     law: ControlLaw
     """The law, made by :meth:`build` when initialisation ends (the slave steps only after that)."""
+    q: np.ndarray
+    dq: np.ndarray
+    q_ref: np.ndarray
+    dq_ref: np.ndarray
+    ddq_ref: np.ndarray
+    """The inputs (:data:`~ppc_cosim.models.laws.common.INPUT_NAMES`), views of one buffer."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -97,3 +103,7 @@ class ControllerSlave(ModelSlave):
         self.law.set_state(state["law"])
         for name, value in state["outputs"].items():
             setattr(self, name, np.array(value, dtype=float))
+
+
+class ControllerSlave(ControllerCore, ModelSlave):
+    """:class:`ControllerCore` as an FMI 2.0 slave (pythonfmu 0.7)."""

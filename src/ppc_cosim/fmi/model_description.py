@@ -14,7 +14,7 @@ from xml.etree.ElementTree import Element, SubElement
 
 from ..errors import FMUFileError
 
-__all__ = ["complete_model_description", "check_model_description", "BASE_UNITS"]
+__all__ = ["complete_model_description", "check_model_description", "unit_definitions", "BASE_UNITS"]
 
 BASE_UNITS: dict[str, dict[str, int] | None] = {
     "1": {},
@@ -51,6 +51,20 @@ def _required_child(root: Element, tag: str) -> Element:
     return child
 
 
+def unit_definitions(used: list[str]) -> Element:
+    """The ``UnitDefinitions`` element of the units ``used`` (keys of :data:`BASE_UNITS`), in that order.
+
+    Its layout is the same in FMI 2.0 and 3.0: ``Unit name`` with an optional ``BaseUnit``.
+    """
+    definitions = Element("UnitDefinitions")
+    for unit in used:
+        unit_node = SubElement(definitions, "Unit", {"name": unit})
+        base = BASE_UNITS[unit]
+        if base is not None:
+            SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in base.items()})
+    return definitions
+
+
 def complete_model_description(root: Element, units: dict[str, str]) -> Element:
     """Add UnitDefinitions, ``unit`` attributes, output dependencies and InitialUnknowns."""
     variables = _required_child(root, "ModelVariables")
@@ -72,14 +86,8 @@ def complete_model_description(root: Element, units: dict[str, str]) -> Element:
             if unit not in used:
                 used.append(unit)
     if used:
-        definitions = Element("UnitDefinitions")
-        for unit in used:
-            unit_node = SubElement(definitions, "Unit", {"name": unit})
-            base = BASE_UNITS[unit]
-            if base is not None:
-                SubElement(unit_node, "BaseUnit", {k: str(v) for k, v in base.items()})
         position = 1 if root[0].tag in ("CoSimulation", "ModelExchange") else 0
-        root.insert(position, definitions)
+        root.insert(position, unit_definitions(used))
 
     structure = _required_child(root, "ModelStructure")
     for child in list(structure):

@@ -9,7 +9,11 @@ string parameter ``robot_description``. When initialisation ends it loads
 that robot again, checks its joint count against the FMU's, builds the
 dataclass from the start values (which validates them) and passes both to
 :meth:`~ModelSlave.build`. Warnings raised meanwhile reach the host as
-fmi2Warning, errors as fmi2Error (:class:`~ppc_cosim.fmi.slave.VectorSlave`).
+Warning, errors as Error (:class:`~ppc_cosim.fmi.slave_core.SlaveCore`).
+
+:class:`ModelCore` is that logic for either FMI edition; :class:`ModelSlave`
+binds it to FMI 2.0 (:class:`~ppc_cosim.fmi.slave.VectorSlave`), and
+:mod:`ppc_cosim.fmi3.bases` to FMI 3.0.
 """
 
 from __future__ import annotations
@@ -25,8 +29,9 @@ from ..errors import ParameterError
 from ..models.params import field_default
 from ..models.robot import RobotModel
 from .slave import ROBOT_RESOURCE, VectorSlave
+from .slave_core import SlaveCore
 
-__all__ = ["ModelSlave", "default_joint_vector", "parameter_kind", "parameter_start"]
+__all__ = ["ModelCore", "ModelSlave", "default_joint_vector", "parameter_kind", "parameter_start"]
 
 _FROM_START: dict[str, Callable[[Any], Any]] = {
     "vector": lambda value: tuple(float(v) for v in value),
@@ -70,7 +75,7 @@ def parameter_start(item: Field, n: int) -> Any:
     return default_joint_vector(field_default(item), n)
 
 
-class ModelSlave(VectorSlave):
+class ModelCore(SlaveCore):
     """A slave over one model: ``robot_description`` and one FMI parameter per ``parameters_class`` field.
 
     Subclasses set ``parameters_class``, register their inputs, outputs and
@@ -140,3 +145,7 @@ class ModelSlave(VectorSlave):
             self.build(robot, self.parameters())
         for warning in caught:  # through the FMI logger only: the host shows it (no second copy)
             self.warning(f"{self.instance_name}: {warning.message}")
+
+
+class ModelSlave(ModelCore, VectorSlave):
+    """:class:`ModelCore` as an FMI 2.0 slave (pythonfmu 0.7)."""

@@ -1,37 +1,23 @@
-"""Base class of the package's pythonfmu slaves: vector variables, units, errors.
+"""The FMI 2.0 edition of the package's pythonfmu slaves: vector variables ``name[i]``, units.
 
-Errors never propagate into pythonfmu: pythonfmu 0.7 turns any Python
-exception into fmi2Fatal and frees the Python instance, after which a host's
-fmi2Terminate/fmi2FreeInstance dereferences a null object and crashes the
-process. So a failure (a bad start value at initialisation, a NaN input, a
-prescribed-performance violation) is logged as one line with fmi2Error
-status and doStep returns fmi2Discard; every later doStep is refused with the
-same message, and the instance can still be terminated and freed.
-
-pythonfmu drops every log message when the host instantiated with
-loggingOn = false, and some hosts ignore fmi2Discard: so a failure is also
-written as one line to stderr, unless the environment variable
-``PPC_COSIM_FMU_STDERR`` is ``0`` (ppc-cosim's own engines set it: they
-show every logged message themselves).
+The life cycle, failures and FMU state are the edition-neutral
+:class:`ppc_cosim.fmi.slave_core.SlaveCore` (errors never reach pythonfmu:
+its notes); this class maps per-joint vectors to scalar FMI 2.0 variables
+``name[1..n]`` and back, with a fast path for runs of consecutive elements.
 """
 
 from __future__ import annotations
 
-import os
-import sys
 from collections.abc import Collection, Sequence
-from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import Element
 
-import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import ScalarVariable
 
-from ..errors import PpcCosimError
-from . import STDERR_SWITCH
 from .model_description import complete_model_description
+from .slave_core import SlaveCore
 
 __all__ = ["VectorSlave", "ROBOT_RESOURCE"]
 
@@ -47,29 +33,17 @@ _INPUT = {"causality": Fmi2Causality.input, "variability": Fmi2Variability.conti
 _OUTPUT = {"causality": Fmi2Causality.output, "variability": Fmi2Variability.continuous}
 
 
-class VectorSlave(Fmi2Slave):
-    """pythonfmu slave with per-joint vector variables ``name[i]`` (i from 1).
+class VectorSlave(SlaveCore, Fmi2Slave):
+    """pythonfmu slave with per-joint vector variables ``name[i]`` (i from 1); see :class:`SlaveCore`."""
 
-    Subclasses register their variables in ``__init__`` with :meth:`vector`
-    and :meth:`scalar`, build their model in :meth:`setup` (called when
-    initialisation ends, after the host set start values) and advance it in
-    :meth:`advance`. Package errors become fmi2Error with a one-line message.
-    """
-
-    author = "ppc-cosim developers"
-    license = "MIT"
+    error_status = Fmi2Status.error
+    warning_status = Fmi2Status.warning
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.units: dict[str, str] = {}
-        self.ready = False
-        self.failed = False
-        self.failure = ""
-        self.phase = "instantiated"
         self._slots: dict[int, tuple[str, int]] = {}  # value reference -> (vector attribute, index)
         self._settable: set[int] = set()
-        self._sizes: dict[str, int] = {}  # vector attribute -> its number of elements
-        self._placed: dict[str, tuple[str, int]] = {}  # vector attribute -> (its buffer, offset there)
         self._get_plans: dict[tuple[int, ...], _Plan] = {}
         self._set_plans: dict[tuple[int, ...], _Plan] = {}
 
@@ -123,22 +97,6 @@ class VectorSlave(Fmi2Slave):
             }
         var = cls(name, description=description, **attrs, **extra)
         self._register(var, unit)
-
-    def share_buffer(self, buffer: str, names: Sequence[str]) -> None:
-        """Make the registered vectors ``names`` consecutive views of one new flat array ``self.<buffer>``.
-
-        fmi2SetReal (or fmi2GetReal) of their elements in that order is then one slice of the
-        buffer. The vectors keep their values, and from then on must only be written in place.
-        """
-        array = np.concatenate([getattr(self, name) for name in names]).astype(float)
-        setattr(self, buffer, array)
-        self._sizes[buffer] = len(array)
-        offset = 0
-        for name in names:
-            size = self._sizes[name]
-            setattr(self, name, array[offset : offset + size])
-            self._placed[name] = (buffer, offset)
-            offset += size
 
     def _set_item(self, name: str, index: int, value: float) -> None:
         array = getattr(self, name)
@@ -204,106 +162,3 @@ class VectorSlave(Fmi2Slave):
         """pythonfmu's model description plus units and a complete ModelStructure."""
         root = super().to_xml(model_options or {})
         return complete_model_description(root, self.units)
-
-    # --- life cycle --------------------------------------------------------------
-    def resource_path(self, name: str) -> Path:
-        """A file of the FMU's resources folder (absolute paths pass through)."""
-        path = Path(name)
-        if path.is_absolute() or self.resources is None:
-            return path
-        return Path(self.resources) / path
-
-    def setup(self) -> None:  # pragma: no cover - overridden
-        """Validate start values and build the model (at exit of initialisation)."""
-
-    def advance(self, t: float, h: float) -> bool:  # pragma: no cover - overridden
-        """Advance the model from t to t + h; False means discard."""
-        raise NotImplementedError
-
-    def model_state(self) -> dict:
-        """The model's internal state beyond the FMI variables (JSON-serialisable)."""
-        return {}
-
-    def restore_model_state(self, state: dict) -> None:
-        """Restore what :meth:`model_state` returned."""
-
-    def _get_fmu_state(self) -> dict:
-        state = super()._get_fmu_state()
-        state["__model__"] = self.model_state() if self.ready else None
-        state["__ready__"] = self.ready
-        state["__phase__"] = self.phase
-        return state
-
-    def _set_fmu_state(self, state: dict) -> None:
-        state = dict(state)
-        model = state.pop("__model__", None)
-        self.ready = bool(state.pop("__ready__", self.ready))
-        self.phase = str(state.pop("__phase__", self.phase))
-        super()._set_fmu_state(state)
-        if model is not None:
-            self.restore_model_state(model)
-
-    def error(self, message: str) -> None:
-        """Log ``message`` with fmi2Error status (one line, no traceback)."""
-        self.log(message, Fmi2Status.error)
-
-    def warning(self, message: str) -> None:
-        """Log ``message`` with fmi2Warning status."""
-        self.log(message, Fmi2Status.warning)
-
-    def enter_initialization_mode(self) -> None:
-        if self.phase != "instantiated":
-            self._fail(PpcCosimError(f"enterInitializationMode called in the {self.phase} state"))
-            return
-        self.phase = "initialising"
-
-    def exit_initialization_mode(self) -> None:
-        if self.phase != "initialising":
-            self._fail(
-                PpcCosimError(
-                    f"exitInitializationMode called in the {self.phase} state"
-                    " (expected after enterInitializationMode)"
-                )
-            )
-            return
-        self.phase = "stepping"
-        try:
-            self.setup()
-        except Exception as exc:  # must not reach pythonfmu (module notes)
-            self._fail(exc)
-            return
-        self.ready = True
-        self.failed = False
-        self.failure = ""
-
-    def terminate(self) -> None:
-        self.phase = "terminated"
-        self.ready = False
-
-    def do_step(self, current_time: float, step_size: float) -> bool:
-        if not self.ready:
-            if self.phase == "terminated":
-                self.error(f"{self.instance_name}: doStep called after terminate")
-            elif self.failed:
-                self.error(f"{self.instance_name}: cannot step after a failure: {self.failure}")
-            else:
-                self.error(f"{self.instance_name}: doStep called before initialisation completed")
-            return False
-        try:
-            return bool(self.advance(current_time, step_size))
-        except Exception as exc:  # must not reach pythonfmu (module notes)
-            self._fail(exc)
-            return False
-
-    def _fail(self, exc: Exception) -> None:
-        """Log a failure as one fmi2Error line; the instance stays valid for terminate/free."""
-        self.ready = False
-        self.failed = True
-        if isinstance(exc, PpcCosimError):
-            self.failure = str(exc)
-        else:
-            self.failure = f"internal error {type(exc).__name__}: {exc}"
-        line = f"{self.instance_name}: {self.failure}"
-        self.error(line)
-        if os.environ.get(STDERR_SWITCH, "1") != "0":
-            print(f"[{self.modelName}] error: {line}", file=sys.stderr, flush=True)

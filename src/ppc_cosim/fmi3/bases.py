@@ -1,0 +1,62 @@
+"""The FMI 3.0 bases of the model and controller slaves, and the binding of a script's class to them.
+
+The FMU scripts (plant_fmu/, controller_fmu/) define one class each on the
+FMI 2.0 bases :class:`~ppc_cosim.fmi.model_slave.ModelSlave` or
+:class:`~ppc_cosim.fmi.controller_slave.ControllerSlave`. Their logic is in
+the edition-neutral :class:`~ppc_cosim.fmi.model_slave.ModelCore` and
+:class:`~ppc_cosim.fmi.controller_slave.ControllerCore`; here the same cores
+sit on the FMI 3.0 :class:`~ppc_cosim.fmi3.slave.Fmi3VectorSlave`, and
+:func:`fmi3_edition` makes, from a script's class, the same class (its own
+attributes and methods) on the FMI 3.0 base: one script serves both editions.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import PpcCosimError
+from ..fmi.controller_slave import ControllerCore, ControllerSlave
+from ..fmi.model_slave import ModelCore, ModelSlave
+from .slave import Fmi3VectorSlave
+
+__all__ = ["Fmi3ControllerSlave", "Fmi3ModelSlave", "fmi3_edition"]
+
+
+class Fmi3ModelSlave(ModelCore, Fmi3VectorSlave):
+    """:class:`ModelCore` as an FMI 3.0 slave (pythonfmu3 0.3.4)."""
+
+
+class Fmi3ControllerSlave(ControllerCore, Fmi3ModelSlave):
+    """:class:`ControllerCore` as an FMI 3.0 slave (pythonfmu3 0.3.4)."""
+
+
+_EDITIONS: tuple[tuple[type, type], ...] = (
+    (ControllerSlave, Fmi3ControllerSlave),
+    (ModelSlave, Fmi3ModelSlave),
+)
+"""(FMI 2.0 base, FMI 3.0 base) of the scripts' classes."""
+
+
+def fmi3_edition(script_class: type) -> type:
+    """``script_class`` (a direct subclass of ModelSlave or ControllerSlave) on its FMI 3.0 base.
+
+    The new class has the same name and the script class's own namespace;
+    a method that calls ``super()`` without arguments is refused, since it
+    is bound to the FMI 2.0 class.
+    """
+    bases = script_class.__bases__
+    fmi3_base = next((fmi3 for fmi2, fmi3 in _EDITIONS if bases == (fmi2,)), None)
+    if fmi3_base is None:
+        expected = " or ".join(fmi2.__name__ for fmi2, _ in _EDITIONS)
+        raise PpcCosimError(f"{script_class.__name__} derives from {bases}; expected exactly {expected}")
+    namespace: dict[str, Any] = {
+        key: value for key, value in vars(script_class).items() if key not in ("__dict__", "__weakref__")
+    }
+    for key, value in namespace.items():
+        code = getattr(value, "__code__", None)
+        if code is not None and "__class__" in code.co_freevars:
+            raise PpcCosimError(
+                f"{script_class.__name__}.{key} uses super() without arguments: it cannot be rebound"
+                " to the FMI 3.0 base (move that logic into ModelCore or ControllerCore)"
+            )
+    return type(fmi3_base)(script_class.__name__, (fmi3_base,), namespace)
