@@ -49,6 +49,8 @@ def test_an_fmu_of_the_other_edition_is_refused_in_one_line(built_fmus, fmi3_fmu
     """``paper --fmi 3`` on the FMI 2.0 folder (and --fmi 2 on the FMI 3.0 one) exits 1 with one line
     naming an FMU of the wrong edition and the build that makes the right one."""
     other = fmi3_fmus if fmi == "2" else built_fmus
-    code, err = _paper("--out", str(tmp_path / "out"), "--fmus", str(other["Manipulator"].parent), "--fmi", fmi)
+    code, err = _paper(
+        "--out", str(tmp_path / "out"), "--fmus", str(other["Manipulator"].parent), "--fmi", fmi
+    )
     assert code == 1 and err.count("\n") == 1 and "Traceback" not in err, err
     assert f"expected FMI {fmi}.0 (--fmi {fmi})" in err and f"ppc-cosim build --fmi {fmi}" in err
