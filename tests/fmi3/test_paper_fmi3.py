@@ -6,6 +6,7 @@ import contextlib
 import io
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ppc_cosim.cli import main
@@ -54,3 +55,25 @@ def test_an_fmu_of_the_other_edition_is_refused_in_one_line(built_fmus, fmi3_fmu
     )
     assert code == 1 and err.count("\n") == 1 and "Traceback" not in err, err
     assert f"expected FMI {fmi}.0 (--fmi {fmi})" in err and f"ppc-cosim build --fmi {fmi}" in err
+
+
+def test_array_start_values_reach_both_editions_alike(built_fmus, fmi3_fmus, paper_scenario_text, tmp_path):
+    """Element-wise and whole-array start values of the plant (q0[2], dq0, coulomb) and of the controller
+    give the same rows with the FMI 3.0 FMUs as with the FMI 2.0 ones, and differ from the defaults."""
+    from ppc_cosim.cosim.master import simulate
+    from ppc_cosim.cosim.scenario import load_scenario, plan_runs
+
+    plant = {"integrator": "rk4", "q0[2]": 1.0, "dq0": [0.1, -0.2, 0.3], "coulomb": [0.0, 0.2, 0.4]}
+    tables = []
+    for folder, start in ((built_fmus, plant), (fmi3_fmus, plant), (fmi3_fmus, {"integrator": "rk4"})):
+        text = paper_scenario_text(
+            folder["Manipulator"].parent, "SMC", name="starts", stop=0.05, plant_start=start
+        )
+        path = tmp_path / f"starts{len(tables)}.toml"
+        path.write_text(text, encoding="utf-8")
+        outcome = simulate(plan_runs(load_scenario(path))[0])
+        assert outcome.ok, outcome.message
+        tables.append(outcome.data)
+    fmi2, fmi3, default = tables
+    np.testing.assert_array_equal(fmi3, fmi2)
+    assert fmi3[0, 2] == 1.0 and default[0, 2] != 1.0  # plant.q[2] at t0 is q0[2]
