@@ -7,7 +7,7 @@ number and the array's size (:class:`~ppc_cosim.cosim.fmu_loader.FmuVariable`). 
 the scenario files know get the FMI 2.0 name (:data:`SCENARIO_TYPE`), so the same scenario works
 with either edition; the others keep their FMI 3.0 name, which the scenario layer refuses.
 Instantiation routes the FMU's log messages to its :class:`~ppc_cosim.cosim.fmu_loader.LoadedFMU`
-by the instance environment pointer, as the FMI 2.0 path does by componentEnvironment.
+by the instance environment pointer (:mod:`.fmu_logger`).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from typing import Any
 
 from ..errors import FMUFileError
 from . import fmu_loader
+from .fmu_logger import fmi3_logger
 
 __all__ = ["SCENARIO_TYPE", "instantiate_cosimulation", "scalar_variables"]
 
@@ -89,30 +90,12 @@ def scalar_variables(path: Path, model_description: Any) -> tuple[fmu_loader.Fmu
     return tuple(s for v in model_description.modelVariables for s in _scalars(path, v))
 
 
-_LOGGER = None
-
-
-def _dispatch(env: int | None, status: int, category: bytes | None, message: bytes | None) -> None:
-    """The one fmi3LogMessageCallback: routes a message to its LoadedFMU by instanceEnvironment."""
-    fmu_loader.route_message(env, None, status, category, message)
-
-
-def _logger() -> Any:
-    """The process's fmi3LogMessageCallback (kept alive here: the FMUs hold its address)."""
-    from fmpy.fmi3 import fmi3LogMessageCallback
-
-    global _LOGGER
-    if _LOGGER is None:
-        _LOGGER = fmi3LogMessageCallback(_dispatch)
-    return _LOGGER
-
-
 def instantiate_cosimulation(fmu: Any, key: int) -> None:
     """fmi3InstantiateCoSimulation with logging on, no event mode, no early return, and the
     instance environment ``key`` (which LoadedFMU gets its messages); raises if it returns NULL."""
     from fmpy.fmi3 import fmi3Boolean, fmi3IntermediateUpdateCallback, fmi3ValueReference
 
-    fmu.logMessage = _logger()
+    fmu.logMessage = fmi3_logger()
     fmu.intermediateUpdate = fmi3IntermediateUpdateCallback()  # NULL: no intermediate updates
     resources = os.path.join(fmu.unzipDirectory, "resources") + os.path.sep
     fmu.component = fmu.fmi3InstantiateCoSimulation(

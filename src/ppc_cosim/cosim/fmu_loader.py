@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import itertools
 import os
 import shutil
 import stat
@@ -20,18 +19,16 @@ import sys
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath, PureWindowsPath
-from typing import TYPE_CHECKING, TextIO
+from typing import TextIO
 from xml.etree import ElementTree
 
 from ..errors import FMUFileError
 from ..fmi import STDERR_SWITCH
 from .build import ENTRY_MARKER, GUID_RESOURCE
+from .fmu_logger import STATUS_LABELS, LogRecord, fmi2_callbacks, forget, pin_logger, status_label
 from .interrupts import STATE as _INTERRUPTS
 from .limits import MAX_FMU_BYTES, MAX_XML_BYTES, LimitError
 from .workdir import extraction_dir
-
-if TYPE_CHECKING:
-    from fmpy.fmi2 import fmi2CallbackFunctions
 
 __all__ = [
     "STATUS_LABELS",
@@ -42,15 +39,9 @@ __all__ = [
     "read_fmu_description",
     "fmi_version",
     "open_fmu",
+    "pin_logger",
+    "status_label",
 ]
-
-STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
-"""fmi2Status (and fmi3Status) values 0..5 as text."""
-
-
-def status_label(status: int) -> str:
-    """'ERROR' for 3, and so on; the number for an illegal status."""
-    return STATUS_LABELS[status] if 0 <= status < len(STATUS_LABELS) else f"status {status}"
 
 
 @dataclass(frozen=True)
@@ -228,19 +219,6 @@ def read_fmu_description(path: str | Path) -> FmuInfo:
     return FmuInfo(path, md.coSimulation.modelIdentifier, md.guid, variables)
 
 
-@dataclass(frozen=True)
-class LogRecord:
-    """One message an FMU sent to the logger callback."""
-
-    instance: str
-    status: int
-    category: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"[{self.instance}] {status_label(self.status)}: {self.message}"
-
-
 class LoadedFMU:
     """An instantiated FMU2Slave (or FMU3Slave, for an FMI 3.0 FMU), its log, and its extraction folder.
 
@@ -255,6 +233,8 @@ class LoadedFMU:
         self, info: FmuInfo, instance_name: str, stream: TextIO | None = None, echo_level: int = 1
     ) -> None:
         from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
 
         self.info = info
         self.instance_name = instance_name
@@ -263,17 +243,17 @@ class LoadedFMU:
         self.echo_level = echo_level
         self.worst_status = 0
         self._unzip_dir = extraction_dir()  # a path pythonfmu can read (see .workdir)
-        self._key, self._callbacks = _make_callbacks(self)
+        self._key, self._callbacks = fmi2_callbacks(self)
         try:
             extract(info.path, self._unzip_dir)
-            self.fmu = _slave_class(info)(
+            self.fmu = (FMU2Slave if info.fmi_version == "2.0" else FMU3Slave)(
                 guid=info.guid,
                 unzipDirectory=str(self._unzip_dir),
                 modelIdentifier=info.model_identifier,
                 instanceName=instance_name,
             )
         except Exception as exc:
-            _SINKS.pop(self._key, None)
+            forget(self._key)
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             raise FMUFileError(f"{info.path}: cannot load the FMU's binary: {exc}") from None
         self._instantiated = False
@@ -281,7 +261,7 @@ class LoadedFMU:
         try:
             self._instantiate()
         except Exception:
-            _SINKS.pop(self._key, None)
+            forget(self._key)
             self.fmu.freeLibrary()
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             call = "fmi2Instantiate" if info.fmi_version == "2.0" else "fmi3InstantiateCoSimulation"
@@ -354,7 +334,7 @@ class LoadedFMU:
                 with contextlib.suppress(Exception):
                     self.fmu.freeInstance()
         self._instantiated = False
-        _SINKS.pop(self._key, None)
+        forget(self._key)
         shutil.rmtree(self._unzip_dir, ignore_errors=True)
 
 
@@ -387,105 +367,6 @@ def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
     module = sys.modules.get(marker.read_text(encoding="utf-8").strip())
     if module is not None and ENTRY_MARKER not in module.__dict__:
         hold_stolen_reference(module.__dict__)
-
-
-_SINKS: dict[int, LoadedFMU] = {}
-_NEXT_ID = itertools.count(1)
-_LOGGER = None
-
-
-def _dispatch(
-    env: int | None, instance: bytes | None, status: int, category: bytes | None, message: bytes | None
-) -> None:
-    """The one logger callback: routes a message to its LoadedFMU by componentEnvironment.
-
-    fmpy's native logger proxy (which formats the printf-style message) keeps
-    a single Python logger for the whole process, the last one registered, so
-    a callback per instance would receive every instance's messages; the
-    componentEnvironment pointer it forwards tells them apart.
-    """
-    route_message(env, instance, status, category, message)
-
-
-def route_message(
-    env: int | None, instance: bytes | None, status: int, category: bytes | None, message: bytes | None
-) -> None:
-    """Give one logged message to the LoadedFMU whose key is ``env``, or show it on stderr."""
-    text = (message or b"").decode("utf-8", "replace").strip()
-    cat = (category or b"").decode("utf-8", "replace")
-    sink = _SINKS.get(int(env or 0))
-    if sink is not None:
-        sink._on_message(int(status), cat, text)
-    elif status >= 1:  # an FMU instantiated elsewhere with fmpy's proxy: show it like fmpy does
-        name = (instance or b"").decode("utf-8", "replace")
-        print(str(LogRecord(name, int(status), cat, text)), file=sys.stderr, flush=True)
-
-
-_PINNED = None
-
-
-def pin_logger() -> None:
-    """Make fmpy's native logger proxy call this module's logger again.
-
-    The proxy keeps one logger for the whole process, the one registered
-    last. fmpy's own ``FMU2Slave.instantiate()`` and ``simulate_fmu``
-    register a logger that dies with their FMU object, after which any FMU's
-    message would call freed memory and corrupt the process. Call this after
-    using those fmpy APIs; :func:`open_fmu` does it for every instance.
-    """
-    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-
-    global _LOGGER, _PINNED
-    if _LOGGER is None:
-        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
-    _PINNED = fmi2CallbackFunctions()
-    _PINNED.logger = _LOGGER
-    try:
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(ctypes.byref(_PINNED))
-    except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
-        pass
-
-
-def _make_callbacks(sink: LoadedFMU) -> tuple[int, fmi2CallbackFunctions]:
-    """fmi2CallbackFunctions for one instance: the shared logger, and a componentEnvironment naming it."""
-    from fmpy import calloc, free
-    from fmpy.fmi2 import (
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-    )
-
-    global _LOGGER
-    if _LOGGER is None:
-        _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
-    key = next(_NEXT_ID)
-    _SINKS[key] = sink
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = _LOGGER
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    callbacks.componentEnvironment = ctypes.c_void_p(key)
-    try:  # formats printf-style messages natively (the variadic part ctypes cannot pass)
-        from fmpy.logging import addLoggerProxy
-
-        addLoggerProxy(ctypes.byref(callbacks))
-    except Exception:  # pragma: no cover - the proxy library is part of fmpy's wheel
-        pass
-    return key, callbacks
-
-
-def _slave_class(info: FmuInfo) -> type:
-    """fmpy's FMU2Slave for an FMI 2.0 FMU, FMU3Slave for an FMI 3.0 one."""
-    if info.fmi_version == "2.0":
-        from fmpy.fmi2 import FMU2Slave
-
-        return FMU2Slave
-    from fmpy.fmi3 import FMU3Slave
-
-    return FMU3Slave
 
 
 def open_fmu(
