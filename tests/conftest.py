@@ -59,6 +59,16 @@ def built_fmus(tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
+def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The six FMUs as FMI 3.0 FMUs (``ppc-cosim build --fmi 3``), built once per session."""
+    from ppc_cosim.cosim.build import RECIPES
+    from ppc_cosim.cosim.build_fmi3 import build_fmi3_fmus
+
+    paths = build_fmi3_fmus(tmp_path_factory.mktemp("fmus3"), PAPER_URDF, names=[r.name for r in RECIPES])
+    return {path.stem: path for path in paths}
+
+
+@pytest.fixture(scope="session")
 def fmu_dir(built_fmus) -> Path:
     """The folder of the package's FMUs built once per session."""
     return built_fmus["Manipulator"].parent

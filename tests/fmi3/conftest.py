@@ -1,4 +1,4 @@
-"""Fixtures of the FMI 3.0 tests: the six FMUs built once per session, opened with fmpy's FMU3Slave.
+"""Fixtures of the FMI 3.0 tests: the FMUs (``fmi3_fmus``, tests/conftest.py) opened with fmpy's FMU3Slave.
 
 :class:`Fmi3Instance` has the interface of the FMI 2.0 harness's FmuInstance
 (tests/conftest.py) that the closed loop uses (initialise, get, set, slave,
@@ -17,19 +17,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-
-from ppc_cosim.models.robots import PAPER_URDF
-
-FMI3_NAMES = ("Manipulator", "Reference", "PPC_STSMC", "SMC", "TSMC", "FTSMC")
-
-
-@pytest.fixture(scope="session")
-def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
-    """The six FMI 3.0 FMUs (``ppc-cosim build --fmi 3``), built once per session."""
-    from ppc_cosim.cosim.build_fmi3 import build_fmi3_fmus
-
-    paths = build_fmi3_fmus(tmp_path_factory.mktemp("fmus3"), PAPER_URDF, names=list(FMI3_NAMES))
-    return {path.stem: path for path in paths}
 
 
 class Fmi3Instance:

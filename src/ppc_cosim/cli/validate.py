@@ -1,10 +1,12 @@
-"""``ppc-cosim validate [FMU...]``: check FMUs against FMI 2.0 and the project's rules.
+"""``ppc-cosim validate [FMU...]``: check FMUs against FMI 2.0 or 3.0 and the project's rules.
 
 Runs FMPy's ``validate_fmu`` (XML schema, variable names, ModelStructure,
 start values, causality/variability, units) and the project's own checks:
 every variable has a description, no input has an ``initial`` attribute,
-every Real has a unit declared in ``UnitDefinitions``, ``ModelStructure``
-has ``Outputs`` and ``InitialUnknowns``. Prints the problems per FMU; the exit status is 1 if
+every Real (FMI 3.0: Float64) has a unit declared in ``UnitDefinitions``,
+``ModelStructure`` has ``Outputs`` and ``InitialUnknowns`` (FMI 3.0: every
+output is an ``Output`` with dependencies and an ``InitialUnknown``, and
+there is one independent variable). Prints the problems per FMU; the exit status is 1 if
 any FMU has a problem (or none was found).
 """
 
@@ -30,6 +32,7 @@ def problems_of(path: str | Path) -> list[str]:
     from fmpy.validation import validate_fmu
 
     from ..fmi.model_description import check_model_description
+    from ..fmi3.model_description import check_fmi3_description
 
     path = Path(path)
     if not path.is_file():
@@ -44,6 +47,8 @@ def problems_of(path: str | Path) -> list[str]:
         root = ElementTree.fromstring(xml)
     except ElementTree.ParseError as exc:
         return [*problems, f"modelDescription.xml is not well-formed XML: {exc}"]
+    if root.get("fmiVersion", "").startswith("3."):
+        return problems + check_fmi3_description(root)
     return problems + check_model_description(root)
 
 

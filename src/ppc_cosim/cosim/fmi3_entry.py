@@ -54,6 +54,7 @@ def _failure(error):
         fix = "fix: run it with CPython %d.%d, the Python it was built with" % PYTHON
     else:
         fix = "fix: install numpy and pin in that Python (pip install %s)" % INSTALL
+        fix += " or, in a C host, set PYTHONHOME and PYTHONPATH to a Python that has them"
     return _say("instantiation failed: %s; %s" % (reason, fix))
 
 

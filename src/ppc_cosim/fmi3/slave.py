@@ -26,7 +26,16 @@ from typing import Any, TypeVar
 from xml.etree.ElementTree import Element
 
 import numpy as np
-from pythonfmu3 import Float64, Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3Variability, Int32, String
+from pythonfmu3 import (
+    Float64,
+    Fmi3Causality,
+    Fmi3Slave,
+    Fmi3Status,
+    Fmi3StepResult,
+    Fmi3Variability,
+    Int32,
+    String,
+)
 from pythonfmu3.enums import Fmi3Initial
 from pythonfmu3.variables import Dimension, ModelVariable
 
@@ -166,11 +175,13 @@ class Fmi3VectorSlave(SlaveCore, Fmi3Slave):
     def _set_fmu_state(self, state: dict) -> None:
         self._guarded("fmi3SetFMUState", lambda: SlaveCore._set_fmu_state(self, state), None)
 
-    def do_step(self, current_time: float, step_size: float) -> bool:
+    def do_step(self, current_time: float, step_size: float) -> Any:
+        """:meth:`SlaveCore.do_step` as a step result: with a plain bool the wrapper would leave the
+        host's terminateSimulation unwritten (it never writes eventHandlingNeeded or earlyReturn)."""
         accepted = super().do_step(current_time, step_size)
         if accepted:
             self.clock = current_time + step_size
-        return accepted
+        return Fmi3StepResult(status=Fmi3Status.ok if accepted else Fmi3Status.discard)
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         """pythonfmu3's model description, completed (:func:`complete_fmi3_description`)."""
