@@ -53,6 +53,16 @@ def build_tiny(script: Path, out: Path, extra_path: Path | None = None) -> Path:
             sys.modules.pop(name, None)
 
 
+def twin_variant(folder: Path, old: str, new: str) -> Path:
+    """tests/fmi3/fmus/twin.py with ``old`` replaced by ``new``, written as folder/twin.py."""
+    text = (TINY / "twin.py").read_text()
+    assert old in text
+    folder.mkdir(parents=True)
+    script = folder / "twin.py"
+    script.write_text(text.replace(old, new))
+    return script
+
+
 def description(fmu: Path) -> ElementTree.Element:
     """The parsed modelDescription.xml of an FMU file."""
     with zipfile.ZipFile(fmu) as archive:
@@ -200,8 +210,8 @@ def test_trap4_fmus_declare_their_capabilities(fmi3_fmus) -> None:
 def test_trap5_same_module_name_runs_the_first_fmus_class(tmp_path) -> None:
     """Two pythonfmu3 FMUs whose scripts are both twin.py: in one process the second runs the first's
     class (its output is the first's)."""
-    first = build_tiny(TINY / "twin_a" / "twin.py", tmp_path / "a")
-    second = build_tiny(TINY / "twin_b" / "twin.py", tmp_path / "b")
+    first = build_tiny(TINY / "twin.py", tmp_path / "a")
+    second = build_tiny(twin_variant(tmp_path / "b", "self.y = 1.0", "self.y = 2.0"), tmp_path / "b")
     separate = [json.loads(probe("values", str(path)).stdout) for path in (first, second)]
     assert separate == [[1.0], [2.0]]
     together = probe("values", str(first), str(second))
@@ -238,8 +248,12 @@ def test_trap6_fmu_reports_a_missing_package_in_one_line(fmi3_fmus) -> None:
 
 
 def test_trap6_exceptions_crash_the_host_after_a_few_instances(tmp_path) -> None:
-    """A pythonfmu3 FMU whose doStep raises: after three such instances the process crashes."""
-    fmu = build_tiny(TINY / "raises.py", tmp_path / "out")
+    """A pythonfmu3 FMU whose doStep raises: after three such instances the process crashes (pythonfmu3
+    releases the instance's objects when it reports the exception and again when it is freed)."""
+    script = twin_variant(
+        tmp_path / "raises", "        return True", '        raise RuntimeError("doStep fails")'
+    )
+    fmu = build_tiny(script, tmp_path / "out")
     assert probe("failures", str(fmu), "3").returncode == -signal.SIGSEGV
 
 
