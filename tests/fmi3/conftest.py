@@ -38,6 +38,7 @@ class Fmi3Instance:
         self._own_folder = unzipped is None
         self.folder = Path(extract(str(path))) if unzipped is None else unzipped
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self._sizes: dict[str, int] = {}
         self.log: list[tuple[int, str]] = []
         self.slave = FMU3Slave(
             guid=self.description.guid,
@@ -55,8 +56,10 @@ class Fmi3Instance:
 
     def size(self, name: str) -> int:
         """Elements of the variable ``name`` (1 for a scalar)."""
-        dimensions = self.variables[name].dimensions
-        return int(np.prod([int(d.start) for d in dimensions])) if dimensions else 1
+        if name not in self._sizes:
+            dimensions = self.variables[name].dimensions
+            self._sizes[name] = int(np.prod([int(d.start) for d in dimensions])) if dimensions else 1
+        return self._sizes[name]
 
     def initialise(self, start: Mapping[str, Any] | None = None, time: float = 0.0) -> None:
         """enterInitializationMode, the start values, exitInitializationMode."""

@@ -67,7 +67,7 @@ def check_fmi3_description(root: Element) -> list[str]:
     """The project's own checks of an FMI 3.0 model description, one message per problem.
 
     Every variable has a description; no input or independent variable has
-    an ``initial`` attribute; every Float64 but the independent one has a
+    an ``initial`` attribute; every Float64 has a
     ``unit`` declared in ``UnitDefinitions``; there is exactly one
     independent variable; every output is listed as ``Output`` with
     (empty) ``dependencies`` and as ``InitialUnknown``.

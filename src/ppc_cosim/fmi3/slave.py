@@ -139,13 +139,13 @@ class Fmi3VectorSlave(SlaveCore, Fmi3Slave):
         self.register_variable(var)
 
     # --- the wrapper's calls, guarded (module notes) ----------------------------------
-    def _guarded(self, what: str, call: Callable[[], _T], fallback: _T) -> _T:
-        """``call()``, or after an exception: one Error line, the instance failed, ``fallback``."""
+    def _guarded(self, what: str, call: Callable[[], _T], fallback: Callable[[], _T]) -> _T:
+        """``call()``, or after an exception: one Error line, the instance failed, ``fallback()``."""
         try:
             return call()
         except Exception as exc:  # must not reach pythonfmu3 (module notes)
             self._fail(RuntimeError(f"{what} failed: {type(exc).__name__}: {exc}"))
-            return fallback
+            return fallback()
 
     def _nan_values(self, vrs: Sequence[int]) -> list[float]:
         """NaN for each element the value references stand for (1 for an unknown one)."""
@@ -154,26 +154,28 @@ class Fmi3VectorSlave(SlaveCore, Fmi3Slave):
 
     def get_float64(self, vrs: Sequence[int]) -> list[float]:
         return self._guarded(
-            "fmi3GetFloat64", lambda: Fmi3Slave.get_float64(self, vrs), self._nan_values(vrs)
+            "fmi3GetFloat64", lambda: Fmi3Slave.get_float64(self, vrs), lambda: self._nan_values(vrs)
         )
 
     def set_float64(self, vrs: Sequence[int], values: Sequence[float]) -> None:
-        self._guarded("fmi3SetFloat64", lambda: Fmi3Slave.set_float64(self, vrs, values), None)
+        self._guarded("fmi3SetFloat64", lambda: Fmi3Slave.set_float64(self, vrs, values), lambda: None)
 
     def get_int32(self, vrs: Sequence[int]) -> list[int]:
-        return self._guarded("fmi3GetInt32", lambda: Fmi3Slave.get_int32(self, vrs), [0] * len(vrs))
+        return self._guarded("fmi3GetInt32", lambda: Fmi3Slave.get_int32(self, vrs), lambda: [0] * len(vrs))
 
     def set_int32(self, vrs: Sequence[int], values: Sequence[int]) -> None:
-        self._guarded("fmi3SetInt32", lambda: Fmi3Slave.set_int32(self, vrs, values), None)
+        self._guarded("fmi3SetInt32", lambda: Fmi3Slave.set_int32(self, vrs, values), lambda: None)
 
     def get_string(self, vrs: Sequence[int]) -> list[str]:
-        return self._guarded("fmi3GetString", lambda: Fmi3Slave.get_string(self, vrs), [""] * len(vrs))
+        return self._guarded(
+            "fmi3GetString", lambda: Fmi3Slave.get_string(self, vrs), lambda: [""] * len(vrs)
+        )
 
     def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
-        self._guarded("fmi3SetString", lambda: Fmi3Slave.set_string(self, vrs, values), None)
+        self._guarded("fmi3SetString", lambda: Fmi3Slave.set_string(self, vrs, values), lambda: None)
 
     def _set_fmu_state(self, state: dict) -> None:
-        self._guarded("fmi3SetFMUState", lambda: SlaveCore._set_fmu_state(self, state), None)
+        self._guarded("fmi3SetFMUState", lambda: SlaveCore._set_fmu_state(self, state), lambda: None)
 
     def do_step(self, current_time: float, step_size: float) -> Any:
         """:meth:`SlaveCore.do_step` as a step result: with a plain bool the wrapper would leave the

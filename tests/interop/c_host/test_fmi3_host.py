@@ -1,5 +1,5 @@
 """The FMI 3.0 FMUs in a plain C host (interop/c_host/fmi3_host.c, dlopen with RTLD_LOCAL): pythonfmu3's
-libpython trap (7) and what the build does about it, compared with the same run through fmpy."""
+libpython trap (7), its exit-time use of freed memory, and what the build does about them."""
 
 from __future__ import annotations
 
