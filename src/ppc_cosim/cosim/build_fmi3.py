@@ -113,6 +113,8 @@ def _pythonfmu3_build(recipe: FmuRecipe, shared: list[Path], work: Path, out_dir
     try:
         with contextlib.redirect_stdout(sink) if quiet else contextlib.nullcontext():
             fmu = FmuBuilder.build_FMU(entry, dest=out_dir, project_files=[*shared, script], **FMI3_OPTIONS)
+    except ImportError as exc:  # the generated module's class stands for a failed import or binding
+        raise PpcCosimError(str(exc)) from None
     finally:
         sys.modules.pop(script.stem, None)
     if Path(fmu).name != f"{recipe.name}.fmu":

@@ -50,6 +50,8 @@ def _failure(error):
         reason = "no module named %r in %s" % (error.name, _this_python())
     else:
         reason = "%s: %s (in %s)" % (type(error).__name__, error, _this_python())
+    if not isinstance(error, ImportError):
+        return _say("instantiation failed: %s" % reason)
     if tuple(sys.version_info[:2]) != PYTHON:
         fix = "fix: run it with CPython %d.%d, the Python it was built with" % PYTHON
     else:
