@@ -99,14 +99,14 @@ def test_manipulator_fmu_takes_its_size_from_the_urdf(open_fmu_instance, tmp_pat
 
 
 def test_fmus_carry_the_models_and_fmi_plumbing_only(built_fmus):
-    """Every FMU ships the robot URDF, the models and the FMI plumbing, and no orchestration module."""
+    """Every FMU ships the robot URDF, the models and the FMI plumbing (both editions), no orchestration."""
     import zipfile
 
     for path in built_fmus.values():
         names = zipfile.ZipFile(path).namelist()
         assert "resources/robot.urdf" in names
         package = sorted({n.split("/")[2] for n in names if n.startswith("resources/ppc_cosim/")})
-        assert package == ["__init__.py", "errors.py", "fmi", "models"], path.name
+        assert package == ["__init__.py", "errors.py", "fmi", "fmi3", "models"], path.name
 
 
 def test_a_diverging_plant_fmu_fails_cleanly(open_fmu_instance, built_fmus):

@@ -49,3 +49,24 @@ def test_portable_is_refused_for_fmi3(tmp_path, capsys) -> None:
     assert main(["build", "--fmi", "3", "--portable", "--out", str(tmp_path)]) == 1
     assert "--portable is for FMI 2.0 FMUs only" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_fmi3_fmu_contents(fmi3_fmus) -> None:
+    """Each FMI 3.0 FMU carries its generated module (named in slavemodule.txt), its FMI 2.0 script, the
+    FMU-side package only, pythonfmu3 and pythonfmu, the robot, guid.txt = its instantiationToken, and
+    the two binaries."""
+    from ppc_cosim.cosim.build import RECIPES
+
+    scripts = {r.name: r.script for r in RECIPES}
+    for name, path in fmi3_fmus.items():
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            module = archive.read("resources/slavemodule.txt").decode().strip()
+            token = archive.read("resources/guid.txt").decode()
+        assert module == scripts[name].removesuffix(".py") + "_fmi3"
+        assert {f"resources/{module}.py", f"resources/{scripts[name]}", "resources/robot.urdf"} <= names
+        assert {"resources/pythonfmu3/fmi3slave.py", "resources/pythonfmu/fmi2slave.py"} <= names
+        package = {n.split("/")[2] for n in names if n.startswith("resources/ppc_cosim/")}
+        assert package == {"__init__.py", "errors.py", "models", "fmi", "fmi3"}
+        assert {f"binaries/x86_64-linux/{name}.so", f"binaries/x86_64-windows/{name}.dll"} <= names
+        assert f'instantiationToken="{token}"' in zipfile.ZipFile(path).read("modelDescription.xml").decode()
