@@ -1,4 +1,4 @@
-"""Fixtures of the FMI 3.0 tests: the six FMUs built once per session, opened with fmpy's FMU3Slave.
+"""Fixtures of the FMI 3.0 tests: the FMUs (``fmi3_fmus``, tests/conftest.py) opened with fmpy's FMU3Slave.
 
 :class:`Fmi3Instance` has the interface of the FMI 2.0 harness's FmuInstance
 (tests/conftest.py) that the closed loop uses (initialise, get, set, slave,
@@ -23,19 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ppc_cosim.models.robots import PAPER_URDF
-
 TINY3_SCRIPT = Path(__file__).parent / "fmus" / "fmi3_tiny_vector.py"
-FMI3_NAMES = ("Manipulator", "Reference", "PPC_STSMC", "SMC", "TSMC", "FTSMC")
-
-
-@pytest.fixture(scope="session")
-def fmi3_fmus(tmp_path_factory) -> dict[str, Path]:
-    """The six FMI 3.0 FMUs (``ppc-cosim build --fmi 3``), built once per session."""
-    from ppc_cosim.cosim.build_fmi3 import build_fmi3_fmus
-
-    paths = build_fmi3_fmus(tmp_path_factory.mktemp("fmus3"), PAPER_URDF, names=list(FMI3_NAMES))
-    return {path.stem: path for path in paths}
 
 
 class Fmi3Instance:
@@ -57,6 +45,7 @@ class Fmi3Instance:
         self._own_folder = unzipped is None
         self.folder = Path(extract(str(path))) if unzipped is None else unzipped
         self.variables = {v.name: v for v in self.description.modelVariables}
+        self._sizes: dict[str, int] = {}
         self.log: list[tuple[int, str]] = []
         self.slave = FMU3Slave(
             guid=self.description.guid,
@@ -74,8 +63,10 @@ class Fmi3Instance:
 
     def size(self, name: str) -> int:
         """Elements of the variable ``name`` (1 for a scalar)."""
-        dimensions = self.variables[name].dimensions
-        return int(np.prod([int(d.start) for d in dimensions])) if dimensions else 1
+        if name not in self._sizes:
+            dimensions = self.variables[name].dimensions
+            self._sizes[name] = int(np.prod([int(d.start) for d in dimensions])) if dimensions else 1
+        return self._sizes[name]
 
     def initialise(self, start: Mapping[str, Any] | None = None, time: float = 0.0) -> None:
         """enterInitializationMode, the start values, exitInitializationMode."""
