@@ -174,22 +174,31 @@ def test_terminate_simulation_ends_the_run_and_says_so(tiny3_fmu, tmp_path):
     assert outcome.table["time"].tolist() == pytest.approx([0.0, 0.01, 0.02, 0.03, 0.04, 0.05], abs=1e-15)
 
 
-def test_libcosim_refuses_an_fmi3_fmu_in_one_line(tiny3_fmu, tmp_path):
-    """`run --engine libcosim` on an FMI 3.0 FMU: exit 1, one line naming the FMU and --engine fmpy."""
+def _cli(tmp_path, fmu, *args: str) -> tuple[int, str]:
+    """Exit code and stderr of ``ppc-cosim ARGS[0] TWO.toml ARGS[1:]`` on a Jacobi scenario of ``fmu``."""
     import contextlib
     import io
 
     from ppc_cosim.cli import main
 
     path = tmp_path / "two.toml"
-    path.write_text(
-        _two(tiny3_fmu, "k = 1.0", "k = 2.0") + '[master]\nalgorithm = "jacobi"\n', encoding="utf-8"
-    )
+    path.write_text(_two(fmu, "k = 1.0", "k = 2.0") + '[master]\nalgorithm = "jacobi"\n', encoding="utf-8")
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-        code = main(["run", str(path), "--engine", "libcosim", "--out", str(tmp_path / "out")])
-    assert code == 1
-    assert err.getvalue().count("\n") == 1 and "Traceback" not in err.getvalue()
-    assert (
-        str(tiny3_fmu) in err.getvalue() and "FMI 3.0" in err.getvalue() and "--engine fmpy" in err.getvalue()
-    )
+        code = main([args[0], str(path), *args[1:]])
+    return code, err.getvalue()
+
+
+def test_libcosim_refuses_an_fmi3_fmu_in_one_line(tiny3_fmu, tmp_path):
+    """`run --engine libcosim` on an FMI 3.0 FMU: exit 1, one line naming the FMU and --engine fmpy."""
+    code, err = _cli(tmp_path, tiny3_fmu, "run", "--engine", "libcosim", "--out", str(tmp_path / "out"))
+    assert code == 1 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert str(tiny3_fmu) in err and "FMI 3.0" in err and "--engine fmpy" in err
+
+
+@pytest.mark.parametrize("command", ["export-ssp", "export-system"])
+def test_the_exports_refuse_an_fmi3_fmu_in_one_line(tiny3_fmu, tmp_path, command):
+    """export-ssp and export-system (scalar FMI 2.0 connectors) refuse an FMI 3.0 FMU in one line."""
+    code, err = _cli(tmp_path, tiny3_fmu, command, "--out", str(tmp_path / "export.out"))
+    assert code == 1 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert str(tiny3_fmu) in err and "FMI 3.0 FMU" in err

@@ -29,10 +29,18 @@ def select_run(scenario: Scenario, controller: str | None = None) -> RunPlan:
 
 
 def read_descriptions(plan: RunPlan) -> list[ModelDescription]:
-    """FMPy's ``ModelDescription`` of each instance's FMU, in plan order."""
+    """FMPy's ``ModelDescription`` of each instance's FMU, in plan order (ExportError for an FMI 3.0
+    FMU: both exports name scalar FMI 2.0 variables, ``q[1]``, where FMI 3.0 has the array ``q``)."""
     from fmpy import read_model_description
 
-    return [read_model_description(str(spec.fmu), validate=False) for spec in plan.instances]
+    descriptions = [read_model_description(str(spec.fmu), validate=False) for spec in plan.instances]
+    for spec, md in zip(plan.instances, descriptions, strict=True):
+        if md.fmiVersion != "2.0":
+            raise ExportError(
+                f"{spec.fmu}: instance {spec.name} is an FMI {md.fmiVersion} FMU; the exports take FMI 2.0"
+                " FMUs only (their connectors are scalars such as q[1]): use the FMUs of ppc-cosim build"
+            )
+    return descriptions
 
 
 def literal(value: object) -> str:
