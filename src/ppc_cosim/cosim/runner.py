@@ -394,16 +394,25 @@ def missing_fmus(scenarios: list[Scenario]) -> dict[Path, list[str]]:
     return missing
 
 
-def build_missing_fmus(scenarios: list[Scenario], stream: TextIO | None = None) -> list[Path]:
+def build_missing_fmus(
+    scenarios: list[Scenario], stream: TextIO | None = None, fmi_version: str = "2.0"
+) -> list[Path]:
     """Build the package's FMUs the scenarios name but that are missing (say so on ``stream``), for
-    each scenario's ``robot`` (default: the paper's arm)."""
+    each scenario's ``robot`` (default: the paper's arm), as FMI 2.0 FMUs or, with ``fmi_version``
+    "3.0", FMI 3.0 ones (:mod:`.build_fmi3`)."""
     import sys
 
     from ..models.robots import PAPER_URDF
     from .build import RECIPES, build_fmus
 
+    build: Callable[..., list[Path]] = build_fmus
+    if fmi_version == "3.0":
+        from . import build_fmi3
+
+        build = build_fmi3.build_fmi3_fmus
     known = {r.name for r in RECIPES}
     built: list[Path] = []
+    edition = "" if fmi_version == "2.0" else f"FMI {fmi_version} "
     for scenario in scenarios:
         robot = scenario.robot or PAPER_URDF
         for folder, names in missing_fmus([scenario]).items():
@@ -411,8 +420,8 @@ def build_missing_fmus(scenarios: list[Scenario], stream: TextIO | None = None) 
             if not buildable:
                 continue
             print(
-                f"building missing FMUs {', '.join(buildable)} into {folder} for {robot.name}",
+                f"building missing {edition}FMUs {', '.join(buildable)} into {folder} for {robot.name}",
                 file=stream or sys.stderr,
             )
-            built += build_fmus(folder, robot_urdf=robot, names=buildable)
+            built += build(folder, robot, names=buildable)
     return built
