@@ -7,6 +7,9 @@ plumbing, so a host needs numpy and pin installed, not this package; with
 Script file names are unique (pythonfmu loads FMUs whose scripts share a
 name into one module: upstream issue #228).
 
+``ppc-cosim build --fmi 3`` builds the same FMUs as FMI 3.0 FMUs with pythonfmu3
+(:mod:`ppc_cosim.cosim.build_fmi3`, docs/fmi3.md), into another folder.
+
 What the build changes in pythonfmu 0.7.0's output (docs/other-tools.md):
 
 - an entry module (:mod:`ppc_cosim.cosim.fmu_entry`), named in

@@ -53,7 +53,7 @@ _KINDS: dict[str, tuple[Fmi3Causality, Fmi3Variability, Fmi3Initial | None]] = {
 }
 """(causality, variability, initial) of a vector or real variable by kind, as in FMI 2.0."""
 
-_MODEL_ATTRIBUTES = ("description", "author", "license", "version", "copyright")
+_MODEL_ATTRIBUTES = ("description", "author", "license", "version", "copyright", "default_experiment")
 """Class attributes pythonfmu3's constructor overwrites with None (so its XML would lose them)."""
 
 
