@@ -35,3 +35,15 @@ def test_twenty_cycles_and_twenty_live_instances(name, fmi3_fmus) -> None:
     assert len(found["cycles"]) == len(found["live"]) == 20
     assert all(math.isfinite(v) for v in values[0]) and len(values[0]) >= 3
     assert all(row == values[0] for row in values)
+
+
+def test_fmi3_module_is_not_balanced_by_the_loader(fmi3_fmus, open_fmu_instance) -> None:
+    """The FMI 3.0 module defines the entry marker (value 0), so the FMI 2.0 loader's compensation of
+    pythonfmu 0.7.0's stolen references skips it; pythonfmu3 steals none (the cycles above)."""
+    from ppc_cosim.cosim.build import ENTRY_MARKER
+
+    from .conftest import Fmi3Instance
+
+    instance = open_fmu_instance(fmi3_fmus["SMC"], "smc", opener=Fmi3Instance)
+    name = (instance.folder / "resources" / "slavemodule.txt").read_text().strip()
+    assert sys.modules[name].__dict__[ENTRY_MARKER] == 0

@@ -5,13 +5,16 @@ instantiation (it is named in ``resources/slavemodule.txt``). It binds the
 FMU's script class (plant_fmu/, controller_fmu/, shipped beside it) to the
 FMI 3.0 base (:func:`ppc_cosim.fmi3.bases.fmi3_edition`), so both editions
 run the same script. Its text (:data:`FMI3_ENTRY_TEMPLATE`) says what else it does.
+It defines :data:`~ppc_cosim.cosim.fmu_entry.ENTRY_MARKER`, as the FMI 2.0 entry
+modules do, so that a host's balancing of pythonfmu 0.7.0's stolen references
+(:mod:`ppc_cosim.cosim.fmu_loader`) leaves it alone: pythonfmu3 steals none.
 """
 
 from __future__ import annotations
 
 import sys
 
-from .fmu_entry import LIBPYTHON_GLOBAL, SAY, THIS_PYTHON, _install_hint
+from .fmu_entry import ENTRY_MARKER, LIBPYTHON_GLOBAL, SAY, THIS_PYTHON, _install_hint
 
 __all__ = ["FMI3_ENTRY_SUFFIX", "FMI3_ENTRY_TEMPLATE", "fmi3_entry_text"]
 
@@ -38,6 +41,7 @@ to the host's logger and answers with a NULL instance.
 
 PYTHON = {python!r}
 INSTALL = {install!r}
+{marker} = 0  # pythonfmu3 takes no reference it does not own: hosts must not balance this module
 
 
 '''
@@ -92,5 +96,10 @@ FMI3_ENTRY_TEMPLATE = _HEAD + LIBPYTHON_GLOBAL + THIS_PYTHON + SAY + _TAIL
 def fmi3_entry_text(model: str, module: str, cls: str) -> str:
     """The FMI 3.0 module of the FMU ``model`` whose class ``cls`` is defined in the script ``module``."""
     return FMI3_ENTRY_TEMPLATE.format(
-        model=model, module=module, cls=cls, python=tuple(sys.version_info[:2]), install=_install_hint()
+        model=model,
+        module=module,
+        cls=cls,
+        marker=ENTRY_MARKER,
+        python=tuple(sys.version_info[:2]),
+        install=_install_hint(),
     )
