@@ -124,3 +124,23 @@ def test_project_rules_catch_a_broken_fmi3_description(fmi3_fmus, tmp_path) -> N
     assert "expected exactly one independent variable, found 0" in project
     assert any(p.startswith("output ") and "dependencies" in p for p in project)
     assert any(p.startswith("fmpy:") for p in problems)  # fmpy too wants exactly one independent variable
+
+
+def test_six_joint_robot_gives_six_element_arrays(tmp_path, robot6, open_fmu_instance) -> None:
+    """Built for the 6-DoF arm, the plant's and PPC_STSMC's per-joint arrays have 6 elements (ee keeps
+    3), the FMUs validate clean, and the plant steps."""
+    from ppc_cosim.cosim.build_fmi3 import build_fmi3_fmus
+    from ppc_cosim.models.robots import ARM_6DOF_URDF
+
+    from .conftest import Fmi3Instance
+
+    paths = build_fmi3_fmus(tmp_path, ARM_6DOF_URDF, names=["Manipulator", "PPC_STSMC"])
+    for path in paths:
+        assert problems_of(path) == []
+        for node in description(path).find("ModelVariables"):
+            for dimension in node.iterfind("Dimension"):
+                expected = 3 if node.get("name") == "ee" else robot6.n
+                assert dimension.get("start") == str(expected), node.get("name")
+    plant = open_fmu_instance(paths[0], "plant6", opener=Fmi3Instance)
+    plant.slave.doStep(0.0, 1e-3)
+    assert plant.get("q").shape == (robot6.n,) and plant.messages() == []
