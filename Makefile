@@ -5,7 +5,7 @@
 #               repository and runs `ppc-cosim paper --stop 2` from an empty folder (a minute or two;
 #               tests/packaging/check_wheel.py; CI runs it after make test)
 # For the exit behaviour of the FMUs in C hosts (docs/known-issues.md; CI runs it too):
-#   make check-exit   valgrind on the C hosts (installed with apt-get when missing, as root) and
+#   make check-exit   valgrind on the C hosts, FMI 2.0 and 3.0 (installed with apt-get when missing, as root) and
 #                     50 runs of the threaded C host; prints the measured counts (a few minutes)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv

@@ -59,9 +59,7 @@ def test_build_refuses_a_script_that_calls_super(tmp_path, monkeypatch) -> None:
     script = tmp_path / "bad_manipulator_slave.py"
     script.write_text(BAD_SCRIPT)
     monkeypatch.setattr(build_fmi3, "script_path", lambda recipe: script)
-    monkeypatch.setattr(
-        build_fmi3, "recipes_named", lambda names: [FmuRecipe("Manipulator", "x", script.name)]
-    )
+    monkeypatch.setattr(build_fmi3, "RECIPES", (FmuRecipe("Manipulator", "x", script.name),))
     with pytest.raises(
         PpcCosimError, match=r"Manipulator.declare_variables uses super\(\) without arguments"
     ):

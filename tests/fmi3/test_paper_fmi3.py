@@ -19,7 +19,7 @@ WALL_TIME = "wall_time_s"
 def _paper(*args: str) -> tuple[int, str]:
     err = io.StringIO()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
-        code = main(["paper", "--stop", STOP, "--jobs", "1", *args])
+        code = main(["paper", "--stop", STOP, "--workers", "1", *args])
     return code, err.getvalue()
 
 

@@ -5,7 +5,8 @@ valgrind when it is missing and runs it with pytest -s, so the measured counts a
 valgrind runs the C hosts (interop/c_host), which return from main normally, over the session's FMUs
 and over copies whose finalizePythonInterpreter has pythonfmu 0.7.0's original code back (taken from
 the binary pythonfmu ships): the first must show no invalid access in the FMUs' binaries, the second
-the use after free the build's exit fix removes (docs/known-issues.md).
+the use after free the build's exit fix removes (docs/known-issues.md). The same for the FMI 3.0
+build over a tiny pythonfmu3 FMU (fmi3_host.c).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
+import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -21,6 +24,8 @@ import pythonfmu
 
 from ppc_cosim.cosim.elf import symbol_file_offset
 from ppc_cosim.cosim.exit_hook import EXIT_HOOK, exit_hook_disabled
+
+from .conftest import extract_all
 
 SHIPPED = Path(pythonfmu.__file__).parent / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
 RUNS = 50
@@ -147,3 +152,54 @@ def test_fifty_threaded_runs_all_exit_with_status_0(
     assert statuses == [0] * runs, next(r.stderr for r in results if r.returncode)[-2000:]
     assert len({r.stdout for r in results}) == 1
     assert results[0].stdout.count("\n") == int(float(STOP) / 1e-3) + 2
+
+
+def test_exit_fix_removes_pythonfmu3s_use_after_free(valgrind, fmi3_host, fmi3_fmus, tmp_path) -> None:
+    """valgrind on the C host (which returns from main) over a tiny pythonfmu3 FMU: with pythonfmu3's own
+    finalizePythonInterpreter it reads freed memory at exit; with the build's patch (the one the six FMUs
+    carry) there is no invalid access in it."""
+    import contextlib
+    import io
+
+    from pythonfmu3.builder import FmuBuilder
+
+    from ppc_cosim.cosim.build import _c_host_support, _record_libpython, patch_linux_binary
+    from ppc_cosim.cosim.exit_hook import exit_hook_disabled
+
+    support = _c_host_support()
+    assert support is not None
+    for path in fmi3_fmus.values():
+        with zipfile.ZipFile(path) as archive:
+            assert exit_hook_disabled(archive.read(f"binaries/x86_64-linux/{path.stem}.so")), path.name
+    script = Path(__file__).resolve().parents[2] / "fmi3" / "fmus" / "twin.py"
+    with contextlib.redirect_stdout(io.StringIO()):
+        fmu = Path(FmuBuilder.build_FMU(script, dest=tmp_path / "out"))
+    folder = extract_all({"Twin": fmu}, tmp_path)["Twin"]
+    binary = folder / "binaries/x86_64-linux/Twin.so"
+    original = binary.read_bytes()
+    contents = {"Twin.so": original}
+    patch_linux_binary(contents, fmu, "", support)
+    token = ElementTree.parse(folder / "modelDescription.xml").getroot().get("instantiationToken", "")
+    env = {"PATH": "/usr/bin:/bin", "PYTHONHOME": sys.base_prefix}
+    reads = {}
+    for label, data in (
+        ("original", _record_libpython(original, "Twin.so", support)),
+        ("patched", contents["Twin.so"]),
+    ):
+        binary.write_bytes(data)
+        command = [
+            valgrind,
+            "--error-limit=no",
+            str(fmi3_host),
+            str(folder),
+            "Twin",
+            token,
+            "1",
+            "1",
+            "3",
+            "--global",
+        ]
+        result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600, check=False)
+        assert result.returncode == 0, result.stderr[-2000:]
+        reads[label] = result.stderr.count("finalizePythonInterpreter (in ")
+    assert reads["original"] > 0 and reads["patched"] == 0, reads

@@ -182,3 +182,12 @@ def loop_args(fmus: dict[str, Path], controller: str | None = "PPC_STSMC") -> li
 def closed_loop_args() -> Callable[..., list[str]]:
     """closed_loop_args(fmus, controller="PPC_STSMC"): :func:`loop_args`."""
     return loop_args
+
+
+@pytest.fixture(scope="session")
+def fmi3_host(tmp_path_factory) -> Path:
+    """interop/c_host/fmi3_host.c compiled with gcc (strict warnings) against FMPy's FMI 3.0 headers."""
+    exe = tmp_path_factory.mktemp("fmi3_host") / "fmi3_host"
+    command = ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{FMI_HEADERS}"]
+    subprocess.run([*command, str(HOST_DIR / "fmi3_host.c"), "-o", str(exe), "-ldl"], check=True)
+    return exe

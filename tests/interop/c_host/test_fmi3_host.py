@@ -5,26 +5,15 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
-import zipfile
 from pathlib import Path
 from xml.etree import ElementTree
 
 import numpy as np
 import pytest
 
-from .conftest import FMI_HEADERS, HOST_DIR, extract_all
+from .conftest import extract_all
 
 STEPS = 200
-
-
-@pytest.fixture(scope="module")
-def fmi3_host(tmp_path_factory) -> Path:
-    """interop/c_host/fmi3_host.c compiled with gcc (strict warnings) against FMPy's FMI 3.0 headers."""
-    exe = tmp_path_factory.mktemp("fmi3_host") / "fmi3_host"
-    command = ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{FMI_HEADERS}"]
-    subprocess.run([*command, str(HOST_DIR / "fmi3_host.c"), "-o", str(exe), "-ldl"], check=True)
-    return exe
 
 
 @pytest.fixture(scope="module")
@@ -118,56 +107,3 @@ def test_without_the_global_libpython_the_import_fails(fmi3_host, plant3, enviro
     local = run(fmi3_host, host_args(folder), env)
     assert local.returncode == 2 and "undefined symbol" in local.stderr
     assert run(fmi3_host, [*host_args(folder), "--global"], env).returncode == 0
-
-
-def test_exit_fix_removes_pythonfmu3s_use_after_free(fmi3_host, fmi3_fmus, tmp_path) -> None:
-    """valgrind on the C host (which returns from main) over a tiny pythonfmu3 FMU: with pythonfmu3's own
-    finalizePythonInterpreter it reads freed memory at exit; with the build's patch (the one the six FMUs
-    carry) there is no invalid access in it."""
-    import contextlib
-    import io
-
-    from pythonfmu3.builder import FmuBuilder
-
-    from ppc_cosim.cosim.build import _c_host_support, _record_libpython, patch_linux_binary
-    from ppc_cosim.cosim.exit_hook import exit_hook_disabled
-
-    if shutil.which("valgrind") is None:
-        pytest.skip("valgrind is not installed (apt-get install valgrind)")
-    support = _c_host_support()
-    assert support is not None
-    for path in fmi3_fmus.values():
-        with zipfile.ZipFile(path) as archive:
-            assert exit_hook_disabled(archive.read(f"binaries/x86_64-linux/{path.stem}.so")), path.name
-    script = Path(__file__).resolve().parents[2] / "fmi3" / "fmus" / "twin.py"
-    with contextlib.redirect_stdout(io.StringIO()):
-        fmu = Path(FmuBuilder.build_FMU(script, dest=tmp_path / "out"))
-    folder = extract_all({"Twin": fmu}, tmp_path)["Twin"]
-    binary = folder / "binaries/x86_64-linux/Twin.so"
-    original = binary.read_bytes()
-    contents = {"Twin.so": original}
-    patch_linux_binary(contents, fmu, "", support)
-    token = ElementTree.parse(folder / "modelDescription.xml").getroot().get("instantiationToken", "")
-    env = {"PATH": "/usr/bin:/bin", "PYTHONHOME": sys.base_prefix}
-    reads = {}
-    for label, data in (
-        ("original", _record_libpython(original, "Twin.so", support)),
-        ("patched", contents["Twin.so"]),
-    ):
-        binary.write_bytes(data)
-        command = [
-            "valgrind",
-            "--error-limit=no",
-            str(fmi3_host),
-            str(folder),
-            "Twin",
-            token,
-            "1",
-            "1",
-            "3",
-            "--global",
-        ]
-        result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=600, check=False)
-        assert result.returncode == 0, result.stderr[-2000:]
-        reads[label] = result.stderr.count("finalizePythonInterpreter (in ")
-    assert reads["original"] > 0 and reads["patched"] == 0, reads
