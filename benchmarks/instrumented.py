@@ -62,24 +62,26 @@ def _timed_steps(ordered: list[_Slot], plan: RunPlan, values: np.ndarray) -> dic
     timings["loop"] = loop = np.zeros(steps)
     columns = [tuple(timings[f"{s.name} {part}"] for part in PARTS) for s in ordered]
     clock = time.perf_counter_ns
-    take = np.take
+    take = values.take
     for k in range(steps):
         t = e.start + k * e.step
         begin = clock()
         for s, (t_set, t_step, t_get) in zip(ordered, columns, strict=True):
             a = clock()
             if s.n_in:
-                take(values, s.src, out=s.in_view)
-                s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+                if s.gather:
+                    take(s.src, out=s.in_view)
+                s.set_fn(*s.set_args)
             b = clock()
-            if s.do_step(s.c, t, e.step, 1) > 1:
+            s.step_time.value = t
+            if s.step_fn(*s.step_args) > 1:
                 raise RuntimeError(f"{s.name}: fmi2DoStep failed at t = {t}")
             c = clock()
             if s.n_read:
-                s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
+                s.get_fn(*s.get_args)
             d = clock()
             t_set[k], t_step[k], t_get[k] = b - a, c - b, d - c
-        take(values, rec_idx, out=record[k + 1])
+        take(rec_idx, out=record[k + 1])
         loop[k] = clock() - begin
     return timings
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import time as _time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -60,8 +61,22 @@ class _FailureError(Exception):
         super().__init__(call)
 
 
+def _raw(dll: ctypes.CDLL, name: str) -> Callable[..., int]:
+    """A second function object for ``name`` without argtypes (fmpy's keeps its own): called with
+    ctypes arguments only, it skips the per-call argument conversion; restype int (the status)."""
+    return dll._FuncPtr((name, dll))
+
+
 class _Slot:
-    """One instance at run time: its FMU, value references and buffers."""
+    """One instance at run time: its FMU, value references, buffers and raw FMI 2.0 calls.
+
+    :func:`_steps` calls ``set_fn(*set_args)`` (after gathering the inputs with ``src`` into
+    ``in_view`` when ``gather``), ``step_fn(*step_args)`` with ``step_time.value = t``, and
+    ``get_fn(*get_args)`` (into the slot's part of the master's values); names of these calls for
+    failure messages: SET_CALL, STEP_CALL, GET_CALL.
+    """
+
+    SET_CALL, STEP_CALL, GET_CALL = "fmi2SetReal", "fmi2DoStep", "fmi2GetReal"
 
     def __init__(
         self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
@@ -72,19 +87,28 @@ class _Slot:
         self.fmu_name = spec.fmu.name
         self.c = loaded.component
         dll = loaded.fmu.dll
-        self.set_real = dll.fmi2SetReal
-        self.get_real = dll.fmi2GetReal
-        self.do_step = dll.fmi2DoStep
+        component = ctypes.c_void_p(self.c)
         self.n_in = len(spec.inputs)
         self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
+        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
+        first = int(self.src[0]) if self.n_in else 0
+        self.gather = not np.array_equal(self.src, np.arange(first, first + self.n_in))
+        # consecutive sources are read in place from the master's values; others gathered into in_buf
         self.in_buf = np.zeros(max(self.n_in, 1))
         self.in_view = self.in_buf[: self.n_in]
-        self.in_ptr = self.in_buf.ctypes.data_as(_C_DOUBLE_P)
-        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
+        in_data = self.in_buf if self.gather else values[first:]
+        self.in_ptr = in_data.ctypes.data_as(_C_DOUBLE_P)
         self.n_read = len(spec.reads)
         self.read_vr = (ctypes.c_uint * max(self.n_read, 1))(*(v.vr for v in spec.reads))
         self.read_view = values[offset : offset + self.n_read]
         self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
+        self.set_fn = _raw(dll, "fmi2SetReal")
+        self.set_args = (component, self.in_vr, ctypes.c_size_t(self.n_in), self.in_ptr)
+        self.step_fn = _raw(dll, "fmi2DoStep")
+        self.step_time = ctypes.c_double(0.0)
+        self.step_args = (component, self.step_time, ctypes.c_double(plan.experiment.step), ctypes.c_int(1))
+        self.get_fn = _raw(dll, "fmi2GetReal")
+        self.get_args = (component, self.read_vr, ctypes.c_size_t(self.n_read), self.read_ptr)
         self.mark = 0
 
     def check(self, call: str, status: int, t: float | None = None, detail: str = "") -> None:
@@ -94,13 +118,16 @@ class _Slot:
             raise _FailureError(self, call, status, detail, t)
 
     def set_inputs(self, values: np.ndarray, t: float | None = None) -> None:
+        """Set the inputs from the master's ``values`` (one SET_CALL)."""
         if self.n_in:
-            np.take(values, self.src, out=self.in_view)
-            self.check("fmi2SetReal", self.set_real(self.c, self.in_vr, self.n_in, self.in_ptr), t)
+            if self.gather:
+                values.take(self.src, out=self.in_view)
+            self.check(self.SET_CALL, self.set_fn(*self.set_args), t)
 
     def read(self, t: float | None = None) -> None:
+        """Read the outputs into the master's values (one GET_CALL)."""
         if self.n_read:
-            self.check("fmi2GetReal", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
+            self.check(self.GET_CALL, self.get_fn(*self.get_args), t)
 
 
 def _set_start_values(slot: _Slot, plan: RunPlan, index: int) -> None:
@@ -272,19 +299,21 @@ def _steps(
             for group in groups:
                 for s in group:
                     if s.n_in:
-                        take(s.src, out=s.in_view)
-                        status = s.set_real(s.c, s.in_vr, s.n_in, s.in_ptr)
+                        if s.gather:
+                            take(s.src, out=s.in_view)
+                        status = s.set_fn(*s.set_args)
                         if status > 1:
-                            s.check("fmi2SetReal", status, t)
+                            s.check(s.SET_CALL, status, t)
                 for s in group:
-                    status = s.do_step(s.c, t, h, 1)
+                    s.step_time.value = t
+                    status = s.step_fn(*s.step_args)
                     if status > 1:
-                        s.check("fmi2DoStep", status, t)
+                        s.check(s.STEP_CALL, status, t)
                 for s in group:
                     if s.n_read:
-                        status = s.get_real(s.c, s.read_vr, s.n_read, s.read_ptr)
+                        status = s.get_fn(*s.get_args)
                         if status > 1:
-                            s.check("fmi2GetReal", status, t + h)
+                            s.check(s.GET_CALL, status, t + h)
             take(rec_idx, out=record[row])
     except _FailureError as failure:
         raise _StepError(k, failure) from None
