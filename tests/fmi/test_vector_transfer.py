@@ -76,3 +76,13 @@ def test_the_controller_inputs_in_order_are_one_slice_of_one_buffer(tmp_path):
         np.testing.assert_array_equal(getattr(slave, name), values[3 * k : 3 * k + 3])
     Fmi2Slave.set_real(slave, [by_name["dq_ref[2]"]], [-7.0])
     assert slave.dq_ref[1] == -7.0 and slave.inputs[10] == -7.0
+
+
+def test_every_output_in_declared_order_reads_as_the_per_variable_getters(slave):
+    """All outputs in their declared order (the master's read: whole vectors back to back) read as
+    pythonfmu's path, also after the slave rebinds an output vector."""
+    outputs = [vr for vr in real_vrs(slave) if slave.vars[vr].setter is None]
+    assert slave.get_real(outputs) == Fmi2Slave.get_real(slave, outputs)
+    name = "tau" if isinstance(slave, PPC_STSMC) else "q"
+    setattr(slave, name, np.array([0.25, -0.5, 0.75]))
+    assert slave.get_real(outputs) == Fmi2Slave.get_real(slave, outputs)

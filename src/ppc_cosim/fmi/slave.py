@@ -17,9 +17,10 @@ show every logged message themselves).
 
 from __future__ import annotations
 
+import operator
 import os
 import sys
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 from typing import Any
 from xml.etree.ElementTree import Element
@@ -72,6 +73,8 @@ class VectorSlave(Fmi2Slave):
         self._placed: dict[str, tuple[str, int]] = {}  # vector attribute -> (its buffer, offset there)
         self._get_plans: dict[tuple[int, ...], _Plan] = {}
         self._set_plans: dict[tuple[int, ...], _Plan] = {}
+        self._fetchers: dict[tuple[int, ...], Callable[[Sequence[int]], list[float]]] = {}
+        self._storers: dict[tuple[int, ...], Callable[[Sequence[int], Sequence[float]], None]] = {}
 
     # --- variable registration -------------------------------------------------
     def _register(self, var: ScalarVariable, unit: str | None) -> None:
@@ -179,26 +182,68 @@ class VectorSlave(Fmi2Slave):
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
         """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
-        plan = self._plan(vrs, self._get_plans, self._slots)
-        if not plan:
-            return super().get_real(vrs)
-        values: list[float] = []
-        for name, start, stop, whole in plan:
-            array = getattr(self, name)
-            values += array.tolist() if whole else array[start:stop].tolist()
-        return values
+        key = tuple(vrs)
+        fetch = self._fetchers.get(key)
+        if fetch is None:
+            fetch = self._fetchers[key] = self._fetcher(self._plan(key, self._get_plans, self._slots))
+        return fetch(vrs)
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
-        plan = self._plan(vrs, self._set_plans, self._settable)
+        key = tuple(vrs)
+        store = self._storers.get(key)
+        if store is None:
+            store = self._storers[key] = self._storer(self._plan(key, self._set_plans, self._settable))
+        store(vrs, values)
+
+    def _fetcher(self, plan: _Plan) -> Callable[[Sequence[int]], list[float]]:
+        """fmi2GetReal of one cached plan (pythonfmu's per-variable path if empty); the attributes are
+        looked up at each call (the slaves rebind their outputs)."""
         if not plan:
-            return super().set_real(vrs, values)
-        offset = 0
-        for name, start, stop, _ in plan:
-            end = offset + stop - start
-            getattr(self, name)[start:stop] = values[offset:end]
-            offset = end
-        return None
+            return super().get_real
+        if len(plan) == 1 and plan[0][3]:
+            name = plan[0][0]
+            return lambda vrs: getattr(self, name).tolist()
+        if all(whole for *_, whole in plan):
+            arrays = operator.attrgetter(*(name for name, *_ in plan))
+
+            def wholes(vrs: Sequence[int]) -> list[float]:
+                values: list[float] = []
+                for array in arrays(self):
+                    values += array.tolist()
+                return values
+
+            return wholes
+
+        def runs(vrs: Sequence[int]) -> list[float]:
+            values: list[float] = []
+            for name, start, stop, whole in plan:
+                array = getattr(self, name)
+                values += array.tolist() if whole else array[start:stop].tolist()
+            return values
+
+        return runs
+
+    def _storer(self, plan: _Plan) -> Callable[[Sequence[int], Sequence[float]], None]:
+        """fmi2SetReal of one cached plan (pythonfmu's per-variable path if empty); writes in place."""
+        if not plan:
+            return super().set_real
+        if len(plan) == 1 and plan[0][3]:
+            name = plan[0][0]
+
+            def whole(vrs: Sequence[int], values: Sequence[float]) -> None:
+                getattr(self, name)[:] = values
+
+            return whole
+
+        def runs(vrs: Sequence[int], values: Sequence[float]) -> None:
+            offset = 0
+            for name, start, stop, _ in plan:
+                end = offset + stop - start
+                getattr(self, name)[start:stop] = values[offset:end]
+                offset = end
+
+        return runs
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         """pythonfmu's model description plus units and a complete ModelStructure."""
