@@ -59,14 +59,14 @@ def _sgn(x: float) -> float:
     return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x
 
 
-def _sig(x: float, exponent: float) -> float:
-    """sig(x)^a = |x|^a sgn(x) of eq. 2 for one number and a > 0 (sig(0) = 0; NaN stays NaN)."""
-    return math.copysign(abs(x) ** exponent, x)
+_THIRD = 1.0 / 3.0
 
 
 def _surface_term(s1: float, s2: float, rho0: float, rho1: float) -> float:
-    """One joint's integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
-    return _sig(rho1 * (_sig(s2, 1.5) + rho0 * s1), 1.0 / 3.0)
+    """One joint's integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2, with
+    sig(x)^a = |x|^a sgn(x) of eq. 2 as copysign(|x|^a, x) (sig(0) = 0; NaN stays NaN)."""
+    x = rho1 * (math.copysign(abs(s2) ** 1.5, s2) + rho0 * s1)
+    return math.copysign(abs(x) ** _THIRD, x)
 
 
 def _euler(state: list[float], h: float, rates: list[float]) -> list[float]:
@@ -241,37 +241,38 @@ class PpcStsmc(ControlLaw):
         return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
     def _joint_samples(self, elapsed: float, e: list[float], de: list[float]) -> list[tuple[float, ...]]:
-        """:meth:`_joint_performance` of every joint at ``elapsed`` s (e, de as floats)."""
-        decay = math.exp(-self.params.mu * elapsed)
-        return [
-            self._joint_performance(j, decay, ej, dej) for j, (ej, dej) in enumerate(zip(e, de, strict=True))
-        ]
-
-    def _joint_performance(self, j: int, decay: float, e: float, de: float) -> tuple[float, ...]:
-        """Joint j's fields of :class:`PerformanceSample` (eqs. 12-19), as floats.
+        """Every joint's fields of :class:`PerformanceSample` (eqs. 12-19) at ``elapsed`` s, as floats
+        (e, de as floats).
 
         Outside the envelope only psi, its derivatives and eps are numbers, the rest NaN.
         Plain floats: for a few joints this is several times cheaper than numpy on 3-vectors.
         """
-        p = self.params
-        psi = self._gap[j] * decay + self._psi_inf[j]
-        dpsi = self._dpsi_gap[j] * decay
-        ddpsi = self._ddpsi_gap[j] * decay
-        eps = e / psi
-        lower = eps + p.dl  # > 0 inside the envelope
-        upper = p.du - eps  # > 0 inside the envelope
-        if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
-            return (psi, dpsi, ddpsi, eps) + (math.nan,) * 6
-        s1 = 0.5 * math.log(lower / upper)
-        g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
-        two_psi = 2.0 * psi
-        psi_sq = psi * psi
-        xi = g / two_psi
-        theta1 = de - e * dpsi / psi
-        theta2 = -de * dpsi / psi - e * ddpsi / psi + e * (dpsi * dpsi) / psi_sq
-        deps = theta1 / psi  # (de psi - e dpsi) / psi^2
-        dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * (1.0 / (lower * lower) - 1.0 / (upper * upper))
-        return psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1
+        decay = math.exp(-self.params.mu * elapsed)
+        dl, du = self.params.dl, self.params.du
+        samples: list[tuple[float, ...]] = []
+        factors = zip(self._gap, self._psi_inf, self._dpsi_gap, self._ddpsi_gap, e, de, strict=True)
+        for gap, psi_inf, dpsi_gap, ddpsi_gap, ej, dej in factors:
+            psi = gap * decay + psi_inf
+            dpsi = dpsi_gap * decay
+            ddpsi = ddpsi_gap * decay
+            eps = ej / psi
+            lower = eps + dl  # > 0 inside the envelope
+            upper = du - eps  # > 0 inside the envelope
+            if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
+                samples.append((psi, dpsi, ddpsi, eps) + (math.nan,) * 6)
+                continue
+            s1 = 0.5 * math.log(lower / upper)
+            g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
+            two_psi = 2.0 * psi
+            psi_sq = psi * psi
+            xi = g / two_psi
+            theta1 = dej - ej * dpsi / psi
+            theta2 = -dej * dpsi / psi - ej * ddpsi / psi + ej * (dpsi * dpsi) / psi_sq
+            deps = theta1 / psi  # (de psi - e dpsi) / psi^2
+            curvature = 1.0 / (lower * lower) - 1.0 / (upper * upper)
+            dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * curvature
+            samples.append((psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1))
+        return samples
 
     def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
@@ -324,15 +325,13 @@ class PpcStsmc(ControlLaw):
     ) -> tuple[list[float], ...]:
         """Per joint: the commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
 
-        ``joints`` are the joints' :meth:`_joint_performance`; returns the lists (acceleration, S,
+        ``joints`` are the joints' :meth:`_joint_samples`; returns the lists (acceleration, S,
         the eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
         """
         a10, a20, a30, a40, eps_phi, delta_w, rho0, rho1 = self._gains
         columns: tuple[list[float], ...] = ([], [], [], [], [])
         acceleration, sliding, rates, reaching_rates, phi_rates = columns
-        states = zip(
-            self.surface_integral.tolist(), self.reaching_integral.tolist(), self.phi.tolist(), strict=True
-        )
+        states = zip(self._surface_integral, self._reaching_integral, self._phi, strict=True)
         for sample, start, (surface, reaching, phi), ddq in zip(
             joints, s2_start, states, ddq_ref, strict=True
         ):
