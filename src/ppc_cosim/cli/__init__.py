@@ -20,28 +20,37 @@ from ..errors import PpcCosimError
 __all__ = ["main", "make_parser"]
 
 
-def make_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand."""
+def make_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand, or with only ``command`` if that names one (then only
+    its module is imported: ``ppc-cosim run`` does not import what the other subcommands need)."""
     parser = argparse.ArgumentParser(
         prog="ppc-cosim",
         description="Prescribed-performance robot control as FMI 2.0 co-simulation FMUs.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        command = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
-        module.add_arguments(command)
-        command.set_defaults(func=module.run)
+    names = sorted(info.name for info in pkgutil.iter_modules(__path__) if not info.name.startswith("_"))
+    wanted = None if command is None else command.replace("-", "_")
+    for name in [wanted] if wanted in names else names:
+        module = importlib.import_module(f"{__name__}.{name}")
+        if name == wanted and command != module.NAME:  # a module named unlike its subcommand: all of them
+            return make_parser()
+        command_parser = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
+        module.add_arguments(command_parser)
+        command_parser.set_defaults(func=module.run)
     return parser
+
+
+def _command(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names (its first word that is not an option), if any."""
+    return next((word for word in argv if not word.startswith("-")), None)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; a package error prints one line and exits 1, Ctrl-C exits 130."""
-    parser = make_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    parser = make_parser(_command(words))
+    args = parser.parse_args(words)
     try:
         return int(args.func(args) or 0)
     except PpcCosimError as exc:
