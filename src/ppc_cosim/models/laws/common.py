@@ -185,7 +185,7 @@ class ControlLaw(ABC):
             inputs = None
         if inputs is None or inputs.shape != self._input_shape or not all_finite(inputs):
             inputs = self._checked_inputs(t, values)
-        output, pending = self._compute(float(t), *inputs)
+        output, pending = self._compute_stacked(float(t), inputs)
         if not all_finite(output.tau):
             raise NonFiniteError("output tau", t, output.tau.tolist())
         self._pending = pending
@@ -215,6 +215,11 @@ class ControlLaw(ABC):
     def computed_torque(self, q: np.ndarray, dq: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
         """Nominal inverse dynamics M^(q) a + C^(q, dq) dq + G^(q), N m (paper eq. 10, Table 1)."""
         return self.robot.inverse_dynamics(q, dq, acceleration)
+
+    def _compute_stacked(self, t: float, inputs: np.ndarray) -> Computed:
+        """:meth:`_compute` of the checked inputs stacked as (5, n) rows in the order of INPUT_NAMES
+        (a law that wants them otherwise overrides this)."""
+        return self._compute(t, *inputs)
 
     @abstractmethod
     def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:

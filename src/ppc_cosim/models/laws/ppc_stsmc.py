@@ -297,16 +297,20 @@ class PpcStsmc(ControlLaw):
         raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
 
     def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
+        return self._compute_stacked(t, np.array([q, dq, q_ref, dq_ref, ddq_ref], dtype=float))
+
+    def _compute_stacked(self, t: float, inputs: np.ndarray) -> Computed:
+        """The step from the (5, n) inputs: one tolist() for the float arithmetic, q and dq as arrays."""
+        q, dq = inputs[0], inputs[1]
+        q_list, dq_list, q_ref, dq_ref, ddq_ref = inputs.tolist()
         t0 = self.t0 if self.started else t
-        e = [a - b for a, b in zip(q.tolist(), q_ref.tolist(), strict=True)]
-        de = [a - b for a, b in zip(dq.tolist(), dq_ref.tolist(), strict=True)]
+        e = [a - b for a, b in zip(q_list, q_ref, strict=True)]
+        de = [a - b for a, b in zip(dq_list, dq_ref, strict=True)]
         joints = self._joint_samples(t - t0, e, de)
         self._check_envelope(t, e, [sample[3] for sample in joints])
         s2_0 = self._s2_0 if self.started else [sample[9] for sample in joints]
         try:
-            acceleration, S, rate, reaching_rate, phi_rate = self._reaching_law(
-                joints, s2_0, ddq_ref.tolist()
-            )
+            acceleration, S, rate, reaching_rate, phi_rate = self._reaching_law(joints, s2_0, ddq_ref)
         except OverflowError:
             raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
         tau = self.computed_torque(q, dq, np.array(acceleration))
