@@ -54,11 +54,6 @@ def lemma2_sides(a10: float, a20: float, a30: float, a40: float) -> tuple[float,
     return 4.0 * a30 * a40, (8.0 * a30 + 9.0 * a10**2) * a20**2
 
 
-def _sgn(x: float) -> float:
-    """sgn(x) of eq. 1 for one number: 1, -1, or x itself for 0 and NaN."""
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else x
-
-
 _THIRD = 1.0 / 3.0
 
 
@@ -283,9 +278,12 @@ class PpcStsmc(ControlLaw):
         """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
         p = self.params
         lower, upper = -p.dl, p.du
-        j = next((j for j, value in enumerate(eps) if not lower < value < upper), None)  # a NaN too
-        if j is None:
+        for value in eps:
+            if not lower < value < upper:  # a NaN too
+                break
+        else:
             return
+        j = next(j for j, value in enumerate(eps) if not lower < value < upper)
         if not self.started:
             raise ParameterError(
                 f"psi0[{j + 1}]",
@@ -346,7 +344,8 @@ class PpcStsmc(ControlLaw):
             acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)
             sliding.append(S)
             rates.append(rate)
-            reaching_rates.append(a30 * phi * _sgn(S) + a40 * (phi * phi) * S)
+            sgn = 1.0 if S > 0.0 else -1.0 if S < 0.0 else S  # sgn(S) of eq. 1 (0 and NaN stay)
+            reaching_rates.append(a30 * phi * sgn + a40 * (phi * phi) * S)
             phi_rates.append(eps_phi if abs(S) >= delta_w else 0.0)  # eps_phi while |S| >= delta_w
         return columns
 
