@@ -87,7 +87,6 @@ class _Slot:
         self.fmu_name = spec.fmu.name
         self.c = loaded.component
         dll = loaded.fmu.dll
-        component = ctypes.c_void_p(self.c)
         self.n_in = len(spec.inputs)
         self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
         self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
@@ -102,14 +101,23 @@ class _Slot:
         self.read_vr = (ctypes.c_uint * max(self.n_read, 1))(*(v.vr for v in spec.reads))
         self.read_view = values[offset : offset + self.n_read]
         self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
-        self.set_fn = _raw(dll, "fmi2SetReal")
-        self.set_args = (component, self.in_vr, ctypes.c_size_t(self.n_in), self.in_ptr)
-        self.step_fn = _raw(dll, "fmi2DoStep")
-        self.step_time = ctypes.c_double(0.0)
-        self.step_args = (component, self.step_time, ctypes.c_double(plan.experiment.step), ctypes.c_int(1))
-        self.get_fn = _raw(dll, "fmi2GetReal")
-        self.get_args = (component, self.read_vr, ctypes.c_size_t(self.n_read), self.read_ptr)
         self.mark = 0
+        self.bind(
+            _raw(dll, "fmi2SetReal"), _raw(dll, "fmi2DoStep"), _raw(dll, "fmi2GetReal"), plan.experiment.step
+        )
+
+    def bind(
+        self, set_fn: Callable[..., int], step_fn: Callable[..., int], get_fn: Callable[..., int], h: float
+    ) -> None:
+        """The calls :func:`_steps` makes, with their arguments converted once: set_fn(c, in_vr, n_in,
+        in_ptr), step_fn(c, step_time, h, 1), get_fn(c, read_vr, n_read, read_ptr) (c a c_void_p, the
+        counts c_size_t, the times c_double, the flag c_int; step_time's value is set to t each step)."""
+        component = ctypes.c_void_p(self.c)
+        self.set_fn, self.step_fn, self.get_fn = set_fn, step_fn, get_fn
+        self.step_time = ctypes.c_double(0.0)
+        self.set_args = (component, self.in_vr, ctypes.c_size_t(self.n_in), self.in_ptr)
+        self.step_args = (component, self.step_time, ctypes.c_double(h), ctypes.c_int(1))
+        self.get_args = (component, self.read_vr, ctypes.c_size_t(self.n_read), self.read_ptr)
 
     def check(self, call: str, status: int, t: float | None = None, detail: str = "") -> None:
         """Raise _FailureError for error, fatal or discard (warnings pass: the logger shows them)."""
