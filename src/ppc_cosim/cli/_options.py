@@ -12,7 +12,10 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..cosim.plotting import FigureOptions
 
 __all__ = ["add_deprecated_alias", "add_start_options", "export_file", "start_settings"]
 
@@ -86,3 +89,25 @@ def export_file(args: argparse.Namespace, default: Path, suffix: str) -> Path:
         )
         return Path(out)
     return Path(out) / default.name if out else default
+
+
+def add_figure_options(parser: argparse.ArgumentParser) -> None:
+    """--figure-format and --dpi: how a command that draws figures writes them."""
+    from ..cosim.plotting import DEFAULT_DPI, FIGURE_FORMATS
+
+    parser.add_argument(
+        "--figure-format",
+        default="png",
+        metavar="LIST",
+        help=f"comma-separated figure formats among {','.join(FIGURE_FORMATS)} (default: png)",
+    )
+    parser.add_argument(
+        "--dpi", type=int, default=DEFAULT_DPI, help=f"PNG resolution, dots per inch (default: {DEFAULT_DPI})"
+    )
+
+
+def figure_options(args: argparse.Namespace) -> FigureOptions:
+    """The FigureOptions of --figure-format and --dpi (one-line PpcCosimError if bad)."""
+    from ..cosim.plotting import FigureOptions
+
+    return FigureOptions.parse(getattr(args, "figure_format", None), getattr(args, "dpi", None))

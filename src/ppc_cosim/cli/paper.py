@@ -65,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_deprecated_alias(parser, "--jobs", "--workers", dest="workers", type=int, metavar="N")
     add_start_options(parser)
-    from .plot import add_figure_options
+    from ._options import add_figure_options
 
     add_figure_options(parser)
 
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.provenance import Invocation, write_provenance
     from ..cosim.runner import build_missing_fmus, check_limits
     from ..cosim.scenario import load_scenario, plan_runs
-    from .plot import figure_options
+    from ._options import figure_options
 
     options = figure_options(args)
     folder = scenarios_dir()

@@ -13,10 +13,11 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ._options import add_figure_options, figure_options
+
 if TYPE_CHECKING:
     import pandas as pd
 
-    from ..cosim.plotting import FigureOptions
     from ..cosim.scenario import MetricsSpec
 
 NAME = "plot"
@@ -27,28 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("folder", metavar="DIR", help="a result folder (written by ppc-cosim run or paper)")
     parser.add_argument("--out", metavar="DIR", help="where the figures go (default: DIR/figures)")
     add_figure_options(parser)
-
-
-def add_figure_options(parser: argparse.ArgumentParser) -> None:
-    """--figure-format and --dpi: how a command that draws figures writes them."""
-    from ..cosim.plotting import DEFAULT_DPI, FIGURE_FORMATS
-
-    parser.add_argument(
-        "--figure-format",
-        default="png",
-        metavar="LIST",
-        help=f"comma-separated figure formats among {','.join(FIGURE_FORMATS)} (default: png)",
-    )
-    parser.add_argument(
-        "--dpi", type=int, default=DEFAULT_DPI, help=f"PNG resolution, dots per inch (default: {DEFAULT_DPI})"
-    )
-
-
-def figure_options(args: argparse.Namespace) -> FigureOptions:
-    """The FigureOptions of --figure-format and --dpi (one-line PpcCosimError if bad)."""
-    from ..cosim.plotting import FigureOptions
-
-    return FigureOptions.parse(getattr(args, "figure_format", None), getattr(args, "dpi", None))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -25,7 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_scenario_options(parser)
     add_start_options(parser)
     parser.add_argument("--figures", action="store_true", help="also draw the figures into OUT/figures")
-    from .plot import add_figure_options
+    from ._options import add_figure_options
 
     add_figure_options(parser)
 
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import build_missing_fmus, run_scenario
     from ..cosim.scenario import load_scenario
     from . import paper as paper_command
-    from .plot import figure_options
+    from ._options import figure_options
 
     options = figure_options(args)  # a bad --figure-format is refused before anything runs
     scenario = load_scenario(args.scenario).with_options(

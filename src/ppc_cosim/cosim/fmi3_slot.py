@@ -1,8 +1,9 @@
 """One FMI 3.0 instance in the master's step loop: the FMI 2.0 slot's attributes, FMI 3.0 calls.
 
-The master's loop calls ``set_real(c, vr, n, ptr)``, ``do_step(c, t, h, flag)`` and
-``get_real(c, vr, n, ptr)`` and checks ``status > 1``; here they are closures over
-fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64. FMI 3.0 sets and gets whole arrays: the
+The master's loop calls the slot's bound ``set_fn``, ``step_fn`` and ``get_fn``
+(:meth:`ppc_cosim.cosim.master._Slot.bind`: ``set_real(c, vr, n, ptr)``, ``do_step(c, t, h, flag)``,
+``get_real(c, vr, n, ptr)`` with ctypes arguments) and checks ``status > 1``; here they are closures
+over fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64. FMI 3.0 sets and gets whole arrays: the
 connected inputs are scattered into an image of every input array they touch (the elements not
 connected keep their start values), and the arrays read are gathered into the master's value
 vector; when the scalars are exactly whole arrays in order, the buffers are the arrays
@@ -120,6 +121,8 @@ class Fmi3Slot(_Slot):
         self.get_real = self._getter(dll.fmi3GetFloat64)
         self.do_step = self._stepper(dll.fmi3DoStep)
         self.flag_detail = ""
+        self.gather = True  # the master's loop stages the inputs in in_view; set_real scatters them
+        self.bind(self.set_real, self.do_step, self.get_real, plan.experiment.step)
 
     def _setter(self, fmi3_set_float64: Any) -> Callable[[int, Any, int, Any], int]:
         """set_real(c, vr, n, ptr): the connected inputs' arrays with fmi3SetFloat64."""
