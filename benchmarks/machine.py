@@ -46,5 +46,6 @@ def machine_info() -> dict[str, str]:
         "pin": _version("pin"),
         "fmpy": _version("fmpy"),
         "pythonfmu": _version("pythonfmu"),
+        "pythonfmu3": _version("pythonfmu3"),
         "load average at start": load_average(),
     }

@@ -96,6 +96,8 @@ class Pair:
     in_wall: float
     in_loop: float
     steps: int
+    final: np.ndarray
+    """The co-simulation's last recorded row."""
 
     def values(self) -> dict[str, float]:
         """The quantities of QUANTITIES this pair gives (all but the real-time factors); us per step."""
@@ -119,7 +121,7 @@ def measure_pair(plan: RunPlan, inprocess: Callable[[], InprocessRun], check_joi
         deviation = np.max(np.abs(plant_q(plan, last, check_joints) - q))
         if not deviation <= AGREEMENT:
             raise RuntimeError(f"{plan.name}: co-simulation and in-process loop differ by {deviation:g}")
-    return Pair(wall, cpu, per_step, in_wall, in_loop, plan.experiment.steps)
+    return Pair(wall, cpu, per_step, in_wall, in_loop, plan.experiment.steps, last)
 
 
 def new_stats(keys: Iterable[str]) -> dict[str, Stat]:

@@ -1,11 +1,14 @@
-"""The paper runs section (each controller with the Euler and the RK4 plant) and the targets of issue 6."""
+"""The paper runs section (each controller with the Euler and the RK4 plant, FMI 2.0; the FMI 3.0 runs
+beside them) and the targets of issue 6."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from derived_scenarios import SCENARIOS, plans
+from editions import Fmi3Runs
 from inprocess import inprocess_paper_run
 from measure import (
     add_pair,
@@ -60,8 +63,9 @@ class PaperCase:
         """Simulated time, s."""
         return self.plan.experiment.stop - self.plan.experiment.start
 
-    def measure(self) -> None:
-        """One co-simulation and one in-process loop of the run; their final states must agree."""
+    def measure(self) -> np.ndarray:
+        """One co-simulation and one in-process loop of the run (their final states must agree); returns
+        the co-simulation's last recorded row."""
         e = self.plan.experiment
         integrator, substeps = plant_settings(self.plan)
         pair = measure_pair(
@@ -72,6 +76,7 @@ class PaperCase:
             check_joints=3,
         )
         add_pair(self.stats, pair)
+        return pair.final
 
     def table_line(self) -> list[str]:
         """The case's line of the paper table (medians; 'RTF best' is the largest)."""
@@ -96,16 +101,19 @@ Cases = dict[tuple[str, str], PaperCase]
 """The paper runs by (plant integrator of the scenario file, controller)."""
 
 
-def paper_section(report: Report, fmu_dir: Path, repeats: int, stop: float) -> Cases:
-    """The paper table; returns the measured cases."""
+def paper_section(report: Report, fmu_dir: Path, repeats: int, stop: float, fmi3: Fmi3Runs) -> Cases:
+    """The paper table; returns the measured cases. Each case of ``fmi3`` (same keys) is measured right
+    after the FMI 2.0 run and must end in its state."""
     cases = {
         (integrator, plan.name): PaperCase(plan)
         for integrator, path in SCENARIOS.items()
         for plan in plans(path, stop, fmu_dir)
     }
     for _ in range(repeats):
-        for case in cases.values():
-            case.measure()
+        for key, case in cases.items():
+            final = case.measure()
+            if key in fmi3:
+                fmi3[key].measure(final)
     for case in cases.values():
         real_time_factors(case.stats, case.simulated)
         integrator, substeps = plant_settings(case.plan)

@@ -12,6 +12,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS_DIR = ROOT / "benchmarks" / "results"
 RESULTS_MD = ROOT / "benchmarks" / "RESULTS.md"
+HISTORY_LINE = (
+    "Earlier measurements, each with its date: [HISTORY.md](HISTORY.md) (written by hand, never regenerated)."
+)
 CHANGES_HEADING = "## Before and after each change"
 """RESULTS.md from this heading on is compare_revisions.py's, kept when run.py rewrites the rest."""
 CSV_HEADER = ["section", "case", "quantity", "unit", "median", "min", "max", "repeats", "values"]
@@ -130,6 +133,8 @@ def write_markdown(
         f"`make bench` (`.venv/bin/python benchmarks/run.py{' --quick' if quick else ''}`), "
         f"{time.strftime('%Y-%m-%d %H:%M')}, {repeats} repeats, medians; {elapsed / 60:.1f} min. "
         f"Raw values: `benchmarks/results/{csv_path.name}`.",
+        "",
+        HISTORY_LINE,
         "",
         "Machine:",
         "",
