@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from ppc_cosim.cosim import build_fmi3
+from ppc_cosim.cosim import build, build_fmi3
 from ppc_cosim.cosim.build import FmuRecipe
 from ppc_cosim.errors import PpcCosimError
 from ppc_cosim.models.robots import PAPER_URDF
@@ -59,7 +59,7 @@ def test_build_refuses_a_script_that_calls_super(tmp_path, monkeypatch) -> None:
     script = tmp_path / "bad_manipulator_slave.py"
     script.write_text(BAD_SCRIPT)
     monkeypatch.setattr(build_fmi3, "script_path", lambda recipe: script)
-    monkeypatch.setattr(build_fmi3, "RECIPES", (FmuRecipe("Manipulator", "x", script.name),))
+    monkeypatch.setattr(build, "RECIPES", (FmuRecipe("Manipulator", "x", script.name),))
     with pytest.raises(
         PpcCosimError, match=r"Manipulator.declare_variables uses super\(\) without arguments"
     ):

@@ -63,7 +63,7 @@ __all__ = [
     "DEFAULT_OUT",
     "build_fmus",
     "fmi_version_of",
-    "recipes_named",
+    "recipes_for",
     "refuse_other_edition",
     "staged_robot",
     "libpython",
@@ -260,16 +260,6 @@ def _stage_fmu_side(target: Path) -> Path:
     return target
 
 
-def recipes_named(names: list[str] | None) -> list[FmuRecipe]:
-    """The recipes of ``names`` (default: all), in that order; PpcCosimError naming any unknown one."""
-    known = {r.name: r for r in RECIPES}
-    wanted = names or list(known)
-    unknown = [n for n in wanted if n not in known]
-    if unknown:
-        raise PpcCosimError(f"unknown FMU name(s) {unknown}: expected some of {sorted(known)}")
-    return [known[name] for name in wanted]
-
-
 def staged_robot(robot_urdf: Path, folder: Path) -> Path:
     """``robot_urdf`` (checked before, :func:`~.robot_build.fmus_for_robot`) copied to
     ``folder/robot.urdf``, the FMUs' resource."""
@@ -303,6 +293,20 @@ def refuse_other_edition(out_dir: Path, recipes: list[FmuRecipe], version: str) 
             )
 
 
+def recipes_for(
+    out_dir: Path, robot_urdf: Path, names: list[str] | None, version: str, stream: TextIO | None = None
+) -> list[FmuRecipe]:
+    """The recipes to build for ``robot_urdf`` (``names``, default all the robot can have; notes on
+    ``stream``, default stderr), after refusing an ``out_dir`` holding another FMI version's FMUs."""
+    known = {r.name: r for r in RECIPES}
+    wanted, notes = fmus_for_robot(robot_urdf, names, list(known))
+    for note in notes:
+        print(f"ppc-cosim build: {note}", file=stream or sys.stderr)
+    recipes = [known[n] for n in wanted]
+    refuse_other_edition(out_dir, recipes, version)
+    return recipes
+
+
 def build_fmus(
     out_dir: str | Path = "fmus",
     robot_urdf: str | Path = PAPER_URDF,
@@ -323,14 +327,8 @@ def build_fmus(
     missing. ``portable``: vendor what each FMU imports (numpy, pin and its
     libraries) into its ``resources/site-packages`` (:mod:`ppc_cosim.cosim.portable`).
     """
-    out_dir = Path(out_dir)
-    robot_urdf = Path(robot_urdf)
-    known = {r.name: r for r in RECIPES}
-    wanted, notes = fmus_for_robot(robot_urdf, names, list(known))
-    for note in notes:
-        print(f"ppc-cosim build: {note}", file=stream or sys.stderr)
-    recipes = [known[n] for n in wanted]
-    refuse_other_edition(out_dir, recipes, "2.0")
+    out_dir, robot_urdf = Path(out_dir), Path(robot_urdf)
+    recipes = recipes_for(out_dir, robot_urdf, names, "2.0", stream)
     support = _c_host_support() if c_host else None
     with staged_output(out_dir) as staging:
         built = _build_all(recipes, robot_urdf, staging, quiet, support, portable)

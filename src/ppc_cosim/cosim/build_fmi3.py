@@ -36,17 +36,16 @@ from xml.etree import ElementTree
 from ..errors import PpcCosimError
 from .build import (
     GUID_RESOURCE,
-    RECIPES,
     FmuRecipe,
     _c_host_support,
     _stage_fmu_side,
     patch_linux_binary,
-    refuse_other_edition,
+    recipes_for,
     script_path,
     staged_robot,
 )
 from .fmi3_entry import FMI3_ENTRY_SUFFIX, fmi3_entry_text
-from .robot_build import fmus_for_robot, staged_output
+from .robot_build import staged_output
 
 __all__ = ["FMI3_OPTIONS", "build_fmi3_fmus"]
 
@@ -73,12 +72,7 @@ def build_fmi3_fmus(
     ``c_host``: on Linux, record the libpython dependency (as :func:`ppc_cosim.cosim.build.build_fmus`).
     """
     out_dir, robot_urdf = Path(out_dir), Path(robot_urdf)
-    known = {r.name: r for r in RECIPES}
-    wanted, notes = fmus_for_robot(robot_urdf, names, list(known))
-    for note in notes:
-        print(f"ppc-cosim build: {note}", file=stream or sys.stderr)
-    recipes = [known[n] for n in wanted]
-    refuse_other_edition(out_dir, recipes, "3.0")
+    recipes = recipes_for(out_dir, robot_urdf, names, "3.0", stream)
     support = _c_host_support() if c_host else None
     built: list[Path] = []
     with staged_output(out_dir) as staging, tempfile.TemporaryDirectory(prefix="ppc_cosim_build3_") as tmp:
