@@ -29,8 +29,6 @@ __all__ = ["Fmi3Slot"]
 _C_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 _FLAGGED = 0x100
 """Added to fmi3DoStep's status when it set terminateSimulation or earlyReturn (internal)."""
-_CALLS = {"fmi2SetReal": "fmi3SetFloat64", "fmi2GetReal": "fmi3GetFloat64", "fmi2DoStep": "fmi3DoStep"}
-"""The master's loop names the FMI 2.0 call; the message names the FMI 3.0 one."""
 _SETTERS = {
     "Float64": "setFloat64",
     "Int32": "setInt32",
@@ -94,6 +92,8 @@ class _Transfer:
 class Fmi3Slot(_Slot):
     """One FMI 3.0 instance at run time, with the attributes and methods of the master's FMI 2.0 slot
     (whose ``__init__`` it does not call: every attribute is its own)."""
+
+    SET_CALL, STEP_CALL, GET_CALL = "fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"
 
     def __init__(
         self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
@@ -178,16 +178,7 @@ class Fmi3Slot(_Slot):
             if status >= _FLAGGED:
                 status, detail = status - _FLAGGED, self.flag_detail
             self.loaded.note_status(status)
-            raise _FailureError(self, _CALLS.get(call, call), status, detail, t)
-
-    def set_inputs(self, values: np.ndarray, t: float | None = None) -> None:
-        if self.n_in:
-            np.take(values, self.src, out=self.in_view)
-            self.check("fmi3SetFloat64", self.set_real(self.c, self.in_vr, self.n_in, self.in_ptr), t)
-
-    def read(self, t: float | None = None) -> None:
-        if self.n_read:
-            self.check("fmi3GetFloat64", self.get_real(self.c, self.read_vr, self.n_read, self.read_ptr), t)
+            raise _FailureError(self, call, status, detail, t)
 
     def enter_initialization_mode(self, start: float, stop: float) -> None:
         """fmi3EnterInitializationMode(no tolerance, start, stop defined), like FMI 2.0's
