@@ -3,9 +3,10 @@
 
 A run CSV is written to ``NAME.csv.PID-XXXXXX.part`` while the run goes and renamed to ``NAME.csv`` when
 it reaches the stop time, or to ``NAME.failed.csv`` when it ends early; a crash leaves only the
-``.part`` file. Numbers are written in Python's shortest round-trip form, so reading a CSV gives back
-exactly the values the master recorded. A write that fails (disk full, a file-size limit) ends the
-recording with :class:`ResultWriteError`; the file keeps every complete row written before it.
+``.part`` file. Numbers are written in Python's shortest round-trip form (``repr``'s text;
+:mod:`.csv_numbers`), so reading a CSV gives back exactly the values the master recorded. A write
+that fails (disk full, a file-size limit) ends the recording with :class:`ResultWriteError`; the
+file keeps every complete row written before it.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import PpcCosimError
+from .csv_numbers import format_rows
 from .output_dir import part_path, prepare_folder
 
 __all__ = ["Recorder", "ResultWriteError", "CsvRecorder", "RowKeeper"]
@@ -79,7 +81,7 @@ class CsvRecorder:
     def write(self, rows: np.ndarray) -> None:
         """Append rows (time first) to the file (ResultWriteError if that fails; nothing after)."""
         if len(rows) and self.error is None:
-            self._append(("\n".join(",".join(map(repr, row)) for row in rows.tolist()) + "\n").encode())
+            self._append(format_rows(rows))
             self.rows += len(rows)
 
     def finish(self, ok: bool) -> Path:
