@@ -47,7 +47,9 @@ def _ppc_state(law: PpcStsmc, rng: np.random.Generator, t: float, k: int) -> dic
     }
 
 
-def _near_zero_surface(law: PpcStsmc, rng: np.random.Generator, t: float, e: np.ndarray, de: np.ndarray) -> None:
+def _near_zero_surface(
+    law: PpcStsmc, rng: np.random.Generator, t: float, e: np.ndarray, de: np.ndarray
+) -> None:
     """Set one joint's surface integral so that its S is 0 or within the dead zone delta_w (eq. 6)."""
     state = law.get_state()
     elapsed = t - state["t0"] if state["started"] else 0.0

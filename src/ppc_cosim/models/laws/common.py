@@ -22,6 +22,7 @@ equivalent control (dS/dt = 0 on the nominal model) plus the reaching law.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -29,9 +30,10 @@ from types import MappingProxyType
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from ...errors import NonFiniteError, ParameterError
-from ..params import all_finite, field_default, finite, parameter, vector
+from ..params import field_default, finite, parameter, vector
 from ..robot import RobotModel
 
 __all__ = [
@@ -44,6 +46,9 @@ __all__ = [
     "ControlLaw",
     "FirstOrderSlidingModeLaw",
     "guarded_power",
+    "sgn",
+    "terminal_powers",
+    "terminal_exponents",
     "field_default",
     "INPUT_NAMES",
     "BASELINE_SWITCHING_GAIN",
@@ -76,6 +81,36 @@ def guarded_power(error: np.ndarray, exponent: float, guard: float) -> np.ndarra
     (paper Remark 3). Below ``guard`` the factor is frozen at guard^(k-1).
     """
     return np.maximum(np.abs(error), guard) ** (exponent - 1.0)
+
+
+def sgn(x: float) -> float:
+    """Paper eq. 1 for one float, as numpy's sign: 1, -1, 0 for either zero, NaN for NaN."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else abs(x)
+
+
+def terminal_powers(e: list[float], exponents: np.ndarray, guard: float) -> tuple[list[float], list[float]]:
+    """|e|^k of sig(e)^k (eq. 2) and |e|^(k - 1) clamped as :func:`guarded_power`, per joint, as floats;
+    ``exponents`` from :func:`terminal_exponents`.
+
+    The powers are numpy's float64 power, as in :func:`sig` and :func:`guarded_power` (it may differ
+    from Python's ``**`` in the last bit), of one vector: |e| then max(|e|, guard).
+    """
+    magnitude = [abs(x) for x in e]
+    clamped = [guard if value < guard else value for value in magnitude]  # np.maximum(|e|, guard)
+    powers = (np.array(magnitude + clamped) ** exponents).tolist()
+    n = len(e)
+    return powers[:n], powers[n:]
+
+
+def terminal_exponents(exponent: float, n: int) -> np.ndarray:
+    """The exponents of :func:`terminal_powers` for k on n joints: k n times, then k - 1 n times."""
+    return np.array([exponent] * n + [exponent - 1.0] * n)
+
+
+def _all_finite(values: list[float]) -> bool:
+    """True if no float of ``values`` is NaN or infinite: a NaN or an infinity makes their sum
+    non-finite; a non-finite sum of finite floats (an overflow) is told apart element by element."""
+    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
 
 
 # --- parameter dataclasses (fields: ppc_cosim.models.params.parameter) ---------------------
@@ -123,11 +158,8 @@ class ControlOutput(NamedTuple):
     extras: Mapping[str, np.ndarray] = _NO_EXTRAS
 
 
-Vec = np.ndarray
-"""One value per joint (a law's inputs: q, dq, q_ref, dq_ref, ddq_ref)."""
-
-Computed = tuple[ControlOutput, dict[str, Any]]
-"""What :meth:`ControlLaw._compute` returns: the output and the rates of the law's states."""
+Computed = tuple[ControlOutput, Any]
+"""What :meth:`ControlLaw._compute` returns: the output and the rates of the law's states (not None)."""
 
 
 # --- the laws ---------------------------------------------------------------------------
@@ -150,7 +182,7 @@ class ControlLaw(ABC):
         self.params = self.parameters_class() if params is None else params
         if not isinstance(self.params, self.parameters_class):
             raise TypeError(f"{type(self).__name__} needs {self.parameters_class.__name__}")
-        self._pending: dict[str, Any] | None = None
+        self._pending: Any = None
         self._input_shape = (len(INPUT_NAMES), robot.n)
         self.reset()
 
@@ -179,17 +211,35 @@ class ControlLaw(ABC):
         NaN or infinite, or ``output tau`` if the torque would be.
         """
         values = (q, dq, q_ref, dq_ref, ddq_ref)
-        try:  # one (5, n) copy and one finiteness test for all inputs; the law never aliases them
+        try:  # one (5, n) copy of the inputs: the law never aliases them
             inputs = np.array(values, dtype=float)
         except (TypeError, ValueError):  # ragged or not numbers: the per-input check names the culprit
             inputs = None
-        if inputs is None or inputs.shape != self._input_shape or not all_finite(inputs):
+        if inputs is None or inputs.shape != self._input_shape:
             inputs = self._checked_inputs(t, values)
-        output, pending = self._compute_stacked(float(t), inputs)
-        if not all_finite(output.tau):
-            raise NonFiniteError("output tau", t, output.tau.tolist())
+        output, pending = self._sample(t, inputs)
         self._pending = pending
         return output
+
+    def step(self, t: float, h: float, inputs: np.ndarray) -> ControlOutput:
+        """:meth:`compute` at t then :meth:`advance` over h, the inputs given as the rows of one (5, n)
+        float array in the order of INPUT_NAMES (the controller FMUs' input buffer); the same floats
+        and errors, without stacking the inputs again."""
+        if inputs.shape != self._input_shape:
+            raise ParameterError("inputs", inputs.shape, f"a {self._input_shape} array (one row per input)")
+        output, self._pending = self._sample(t, inputs)
+        self.advance(h)
+        return output
+
+    def _sample(self, t: float, inputs: np.ndarray) -> Computed:
+        """(output, pending rates) of the (5, n) float inputs; raises naming a non-finite input or tau."""
+        if not _all_finite(inputs.ravel().tolist()):
+            self._checked_inputs(t, tuple(inputs))  # raises, naming the first non-finite input
+        output, pending = self._compute(float(t), inputs)
+        tau = output.tau.tolist()
+        if not _all_finite(tau):
+            raise NonFiniteError("output tau", t, tau)
+        return output, pending
 
     def _checked_inputs(self, t: float, values: tuple) -> np.ndarray:
         """The inputs stacked as (5, n); raises naming the first input of a wrong size or not finite."""
@@ -213,23 +263,16 @@ class ControlLaw(ABC):
         self._pending = None
 
     def computed_torque(self, q: np.ndarray, dq: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
-        """Nominal inverse dynamics M^(q) a + C^(q, dq) dq + G^(q), N m (paper eq. 10, Table 1)."""
-        return self.robot.inverse_dynamics(q, dq, acceleration)
-
-    def _compute_stacked(self, t: float, inputs: np.ndarray) -> Computed:
-        """:meth:`_compute` of the checked inputs stacked as (5, n) rows in the order of INPUT_NAMES
-        (a law that wants them otherwise overrides this)."""
-        return self._compute(t, *inputs)
+        """Nominal inverse dynamics M^(q) a + C^(q, dq) dq + G^(q), N m (paper eq. 10, Table 1): the
+        robot's inverse_dynamics without its copy, as pinocchio's rnea returns a new array."""
+        return pin.rnea(self.robot.model, self.robot.data, q, dq, acceleration)
 
     @abstractmethod
-    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
-        """(output, pending rates) at the sample instant t (inputs already checked).
+    def _compute(self, t: float, inputs: np.ndarray) -> Computed:
+        """(output, pending rates) at the sample instant t from the checked, finite (5, n) inputs
+        (rows q, dq, q_ref, dq_ref, ddq_ref); :meth:`compute` raises if the torque is not finite."""
 
-        A non-finite torque is raised by :meth:`compute`: a law doing numpy arithmetic silences
-        numpy's overflow and invalid-value warnings meanwhile (``np.errstate``).
-        """
-
-    def _integrate(self, h: float, pending: dict[str, Any]) -> None:
+    def _integrate(self, h: float, pending: Any) -> None:
         """Commit the pending rates over h (stateless laws: nothing)."""
         return None
 
@@ -260,24 +303,36 @@ class FirstOrderSlidingModeLaw(ControlLaw):
         a = ddq_ref - sigma'(e) de - K sgn(S) - K2 S      (rad/s^2)
 
     so that on the nominal model dS/dt = -K sgn(S) - K2 S; tau = M^ a + C^ dq + G^.
-    Subclasses give sigma(e) and sigma'(e) de in :meth:`surface`; their
-    parameters have the fields ``switching_gain`` (K) and ``linear_gain`` (K2).
+    Subclasses give S and sigma'(e) de per joint in floats in :meth:`_surface`; their
+    parameters have the fields ``switching_gain`` (K) and ``linear_gain`` (K2). The step is
+    Python float arithmetic (numpy only for the baselines' powers), so no numpy warning arises.
     """
 
     def __init__(self, robot: RobotModel, params: Any = None) -> None:
         super().__init__(robot, params)
         self.switching_gain = self.joint_vector("switching_gain")
         self.linear_gain = self.joint_vector("linear_gain")
+        self._gains = tuple(zip(self.switching_gain.tolist(), self.linear_gain.tolist(), strict=True))
+
+    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(S, dS/dt - dde) of the errors e (rad) and de (rad/s): the sliding variable and the part of
+        its derivative without dde (the floats of :meth:`_surface`)."""
+        S, rate = self._surface(np.asarray(e, dtype=float).tolist(), np.asarray(de, dtype=float).tolist())
+        return np.array(S), np.array(rate)
 
     @abstractmethod
-    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(S, dS/dt - dde): the sliding variable and the part of its derivative without dde."""
+    def _surface(self, e: list[float], de: list[float]) -> tuple[list[float], list[float]]:
+        """:meth:`surface` of one float per joint."""
 
-    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
-        with np.errstate(all="ignore"):
-            e = q - q_ref
-            de = dq - dq_ref
-            S, surface_rate = self.surface(e, de)
-            acceleration = ddq_ref - surface_rate - self.switching_gain * np.sign(S) - self.linear_gain * S
-        tau = self.computed_torque(q, dq, acceleration)
-        return ControlOutput(tau=tau, e=e, S=S), {}
+    def _compute(self, t: float, inputs: np.ndarray) -> Computed:
+        """a = ddq_ref - sigma'(e) de - K sgn(S) - K2 S per joint, in floats (no numpy warnings)."""
+        q, dq, q_ref, dq_ref, ddq_ref = inputs.tolist()
+        e = [a - b for a, b in zip(q, q_ref, strict=True)]
+        de = [a - b for a, b in zip(dq, dq_ref, strict=True)]
+        S, surface_rate = self._surface(e, de)
+        acceleration = [
+            ddq - rate - K * sgn(s) - K2 * s
+            for ddq, rate, s, (K, K2) in zip(ddq_ref, surface_rate, S, self._gains, strict=True)
+        ]
+        tau = self.computed_torque(inputs[0], inputs[1], np.array(acceleration))
+        return ControlOutput(tau=tau, e=np.array(e), S=np.array(S)), ()

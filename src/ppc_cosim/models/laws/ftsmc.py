@@ -11,16 +11,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..params import in_open_interval, positive
+from ..robot import RobotModel
 from .common import (
     BASELINE_SWITCHING_GAIN,
     FirstOrderSlidingModeLaw,
     check_elements,
-    guarded_power,
     parameter,
-    sig,
+    sgn,
+    terminal_exponents,
+    terminal_powers,
 )
 
 __all__ = ["FtsmcParameters", "Ftsmc"]
@@ -58,9 +58,14 @@ class Ftsmc(FirstOrderSlidingModeLaw):
     parameters_class = FtsmcParameters
     sliding_description = "Sliding variable S2 = de + c21 e + c22 sig(e)^k22 of eq. 32"
 
-    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """S2 and dS2/dt - dde = (c21 + c22 k22 |e|^(k22 - 1)) de (guarded)."""
+    def __init__(self, robot: RobotModel, params: FtsmcParameters | None = None) -> None:
+        super().__init__(robot, params)
+        self._exponents = terminal_exponents(self.params.kappa22, self.n)
+
+    def _surface(self, e: list[float], de: list[float]) -> tuple[list[float], list[float]]:
+        """S2 = de + c21 e + c22 sig(e)^k22 and dS2/dt - dde = (c21 + c22 k22 |e|^(k22 - 1)) de (guarded)."""
         p = self.params
-        S = de + p.c21 * e + p.c22 * sig(e, p.kappa22)
-        rate = (p.c21 + p.c22 * p.kappa22 * guarded_power(e, p.kappa22, p.error_guard)) * de
-        return S, rate
+        powers, guarded = terminal_powers(e, self._exponents, p.error_guard)
+        c21, c22, gain = p.c21, p.c22, p.c22 * p.kappa22
+        S = [d + c21 * x + c22 * (sgn(x) * power) for x, d, power in zip(e, de, powers, strict=True)]
+        return S, [(c21 + gain * factor) * d for factor, d in zip(guarded, de, strict=True)]

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import NonFiniteError, ParameterError, PrescribedPerformanceError
+from ...errors import NonFiniteError, ParameterError, PpcCosimError, PrescribedPerformanceError
 from ..params import finite, positive
 from ..robot import RobotModel
 from .common import (
@@ -41,7 +41,6 @@ from .common import (
     ControlOutput,
     GainConditionWarning,
     OutputSpec,
-    Vec,
     check_elements,
     parameter,
 )
@@ -64,9 +63,24 @@ def _surface_term(s1: float, s2: float, rho0: float, rho1: float) -> float:
     return math.copysign(abs(x) ** _THIRD, x)
 
 
-def _euler(state: list[float], h: float, rates: list[float]) -> list[float]:
-    """state + h rates, element by element (the floats of numpy's ``state + h * rates``)."""
-    return [x + h * rate for x, rate in zip(state, rates, strict=True)]
+def _joint_terms(
+    e: float, de: float, psi: float, dpsi: float, ddpsi: float, eps: float, dl: float, du: float
+) -> tuple[float, float, float, float, float, float]:
+    """One joint's s1, xi, dxi/dt, theta1, theta2 and s2 = xi theta1 (eqs. 17-19) from e, de, psi and
+    its derivatives (eq. 12) and eps = e / psi inside the envelope (-dl, du)."""
+    lower = eps + dl  # > 0 inside the envelope
+    upper = du - eps  # > 0 inside the envelope
+    s1 = 0.5 * math.log(lower / upper)
+    g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
+    two_psi = 2.0 * psi
+    psi_sq = psi * psi
+    xi = g / two_psi
+    theta1 = de - e * dpsi / psi
+    theta2 = -de * dpsi / psi - e * ddpsi / psi + e * (dpsi * dpsi) / psi_sq
+    deps = theta1 / psi  # (de psi - e dpsi) / psi^2
+    curvature = 1.0 / (lower * lower) - 1.0 / (upper * upper)
+    dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * curvature
+    return s1, xi, dxi, theta1, theta2, xi * theta1
 
 
 def _pairs(a: np.ndarray, b: np.ndarray) -> Iterator[tuple[float, float]]:
@@ -213,10 +227,12 @@ class PpcStsmc(ControlLaw):
         # the time-independent factors of psi, dpsi/dt and d2psi/dt2 (eq. 12)
         mu = self.params.mu
         gap = self.psi0 - self.psi_inf
-        self._gap = gap.tolist()
-        self._psi_inf = self.psi_inf.tolist()
-        self._dpsi_gap = (-mu * gap).tolist()
-        self._ddpsi_gap = (mu**2 * gap).tolist()
+        self._bound_factors = tuple(
+            zip(
+                gap.tolist(), self.psi_inf.tolist(), (-mu * gap).tolist(), (mu**2 * gap).tolist(), strict=True
+            )
+        )
+        """Per joint (psi0 - psi_inf, psi_inf, -mu (psi0 - psi_inf), mu^2 (psi0 - psi_inf))."""
         p = self.params
         self._gains = (p.a10, p.a20, p.a30, p.a40, p.eps_phi, p.delta_w, p.rho0, p.rho1)
         message = self.params.lemma2_message()
@@ -229,136 +245,104 @@ class PpcStsmc(ControlLaw):
 
         ``e`` must lie strictly inside the envelope (-dl psi, du psi) (else ParameterError).
         """
-        joints = self._joint_samples(elapsed, np.asarray(e, float).tolist(), np.asarray(de, float).tolist())
-        p = self.params
-        if not all(-p.dl < sample[3] < p.du for sample in joints):
-            raise ParameterError("e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi")
-        return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
-
-    def _joint_samples(self, elapsed: float, e: list[float], de: list[float]) -> list[tuple[float, ...]]:
-        """Every joint's fields of :class:`PerformanceSample` (eqs. 12-19) at ``elapsed`` s, as floats
-        (e, de as floats).
-
-        Outside the envelope only psi, its derivatives and eps are numbers, the rest NaN.
-        Plain floats: for a few joints this is several times cheaper than numpy on 3-vectors.
-        """
         decay = math.exp(-self.params.mu * elapsed)
         dl, du = self.params.dl, self.params.du
-        samples: list[tuple[float, ...]] = []
-        factors = zip(self._gap, self._psi_inf, self._dpsi_gap, self._ddpsi_gap, e, de, strict=True)
-        for gap, psi_inf, dpsi_gap, ddpsi_gap, ej, dej in factors:
-            psi = gap * decay + psi_inf
-            dpsi = dpsi_gap * decay
-            ddpsi = ddpsi_gap * decay
+        joints = []
+        errors = zip(
+            np.asarray(e, float).tolist(), np.asarray(de, float).tolist(), self._bound_factors, strict=True
+        )
+        for ej, dej, (gap, psi_inf, dpsi_gap, ddpsi_gap) in errors:
+            psi, dpsi, ddpsi = gap * decay + psi_inf, dpsi_gap * decay, ddpsi_gap * decay  # eq. 12
             eps = ej / psi
-            lower = eps + dl  # > 0 inside the envelope
-            upper = du - eps  # > 0 inside the envelope
-            if not (lower > 0.0 and upper > 0.0):  # False for a NaN too
-                samples.append((psi, dpsi, ddpsi, eps) + (math.nan,) * 6)
-                continue
-            s1 = 0.5 * math.log(lower / upper)
-            g = 1.0 / lower + 1.0 / upper  # = 1/(eps + dl) - 1/(eps - du)
-            two_psi = 2.0 * psi
-            psi_sq = psi * psi
-            xi = g / two_psi
-            theta1 = dej - ej * dpsi / psi
-            theta2 = -dej * dpsi / psi - ej * ddpsi / psi + ej * (dpsi * dpsi) / psi_sq
-            deps = theta1 / psi  # (de psi - e dpsi) / psi^2
-            curvature = 1.0 / (lower * lower) - 1.0 / (upper * upper)
-            dxi = -dpsi / (2.0 * psi_sq) * g - deps / two_psi * curvature
-            samples.append((psi, dpsi, ddpsi, eps, s1, xi, dxi, theta1, theta2, xi * theta1))
-        return samples
+            if not -dl < eps < du:
+                raise ParameterError(
+                    "e", np.asarray(e).tolist(), "errors strictly inside -dl psi < e < du psi"
+                )
+            joints.append((psi, dpsi, ddpsi, eps, *_joint_terms(ej, dej, psi, dpsi, ddpsi, eps, dl, du)))
+        return PerformanceSample(*(np.array(column) for column in zip(*joints, strict=True)))
 
     def surface_rate(self, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
         """The integrand of eq. 22, sig(rho1 (sig(s2)^(3/2) + rho0 s1))^(1/3), 1/s^2."""
         rho0, rho1 = self.params.rho0, self.params.rho1
         return np.array([_surface_term(a, b, rho0, rho1) for a, b in _pairs(s1, s2)])
 
-    def _check_envelope(self, t: float, e: list[float], eps: list[float]) -> None:
-        """Raise if a joint's normalised error eps = e / psi is not inside (-dl, du)."""
+    def _outside_envelope(self, t: float, j: int, e: float, eps: float) -> PpcCosimError:
+        """The error for joint j (from 0) whose normalised error eps = e / psi is not inside (-dl, du)."""
         p = self.params
-        lower, upper = -p.dl, p.du
-        for value in eps:
-            if not lower < value < upper:  # a NaN too
-                break
-        else:
-            return
-        j = next(j for j, value in enumerate(eps) if not lower < value < upper)
         if not self.started:
-            raise ParameterError(
+            return ParameterError(
                 f"psi0[{j + 1}]",
                 float(self.psi0[j]),
                 f"a bound with the initial error inside the envelope, -dl psi0 < e(0) < du psi0: "
-                f"e(0) = {e[j]:.6g} rad gives e/psi0 = {eps[j]:.6g}, outside (-{p.dl:g}, {p.du:g}); "
+                f"e(0) = {e:.6g} rad gives e/psi0 = {eps:.6g}, outside (-{p.dl:g}, {p.du:g}); "
                 "the prescribed performance cannot hold from the start",
             )
-        raise PrescribedPerformanceError(j + 1, t, float(eps[j]), p.dl, p.du)
+        return PrescribedPerformanceError(j + 1, t, float(eps), p.dl, p.du)
 
-    def _compute(self, t: float, q: Vec, dq: Vec, q_ref: Vec, dq_ref: Vec, ddq_ref: Vec) -> Computed:
-        return self._compute_stacked(t, np.array([q, dq, q_ref, dq_ref, ddq_ref], dtype=float))
+    def _compute(self, t: float, inputs: np.ndarray) -> Computed:
+        """The step from the (5, n) inputs, joint by joint in floats (eqs. 11-28; the torque from q, dq).
 
-    def _compute_stacked(self, t: float, inputs: np.ndarray) -> Computed:
-        """The step from the (5, n) inputs: one tolist() for the float arithmetic, q and dq as arrays."""
-        q, dq = inputs[0], inputs[1]
-        q_list, dq_list, q_ref, dq_ref, ddq_ref = inputs.tolist()
-        t0 = self.t0 if self.started else t
-        e = [a - b for a, b in zip(q_list, q_ref, strict=True)]
-        de = [a - b for a, b in zip(dq_list, dq_ref, strict=True)]
-        joints = self._joint_samples(t - t0, e, de)
-        self._check_envelope(t, e, [sample[3] for sample in joints])
-        s2_0 = self._s2_0 if self.started else [sample[9] for sample in joints]
-        try:
-            acceleration, S, rate, reaching_rate, phi_rate = self._reaching_law(joints, s2_0, ddq_ref)
-        except OverflowError:
-            raise NonFiniteError("output tau", t, [math.inf] * self.n) from None
-        tau = self.computed_torque(q, dq, np.array(acceleration))
-        pending = {
-            "t0": t0,
-            "s2_0": s2_0,
-            "surface_rate": rate,
-            "reaching_rate": reaching_rate,
-            "phi_rate": phi_rate,
-        }
-        extras = {"psi": np.array([sample[0] for sample in joints]), "phi": np.array(self._phi)}
-        return ControlOutput(tau=tau, e=np.array(e), S=np.array(S), extras=extras), pending
-
-    def _reaching_law(
-        self, joints: list[tuple[float, ...]], s2_start: list[float], ddq_ref: list[float]
-    ) -> tuple[list[float], ...]:
-        """Per joint: the commanded acceleration (eq. 26), S (eq. 22) and the rates of the law's states.
-
-        ``joints`` are the joints' :meth:`_joint_samples`; returns the lists (acceleration, S,
-        the eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
+        Per joint: the commanded acceleration (eq. 26), S (eq. 22) and the pending rates
+        (s2, the eq. 22 integrand, the rate of the u_r integral, dphi/dt of eq. 6).
         """
+        q, dq, q_ref, dq_ref, ddq_ref = inputs.tolist()
+        started = self.started
+        t0 = self.t0 if started else t
+        decay = math.exp(-self.params.mu * (t - t0))
         a10, a20, a30, a40, eps_phi, delta_w, rho0, rho1 = self._gains
-        columns: tuple[list[float], ...] = ([], [], [], [], [])
-        acceleration, sliding, rates, reaching_rates, phi_rates = columns
-        states = zip(self._surface_integral, self._reaching_integral, self._phi, strict=True)
-        for sample, start, (surface, reaching, phi), ddq in zip(
-            joints, s2_start, states, ddq_ref, strict=True
+        dl, du = self.params.dl, self.params.du
+        columns: tuple[list[float], ...] = ([], [], [], [])
+        errors, bounds, sliding, acceleration = columns
+        pending: list[tuple[float, float, float, float]] = []
+        overflow = False
+        states = zip(self._s2_0, self._surface_integral, self._reaching_integral, self._phi, strict=True)
+        joints = zip(q, dq, q_ref, dq_ref, ddq_ref, self._bound_factors, states, strict=True)
+        for j, (qj, dqj, q_refj, dq_refj, ddq, (gap, psi_inf, dpsi_gap, ddpsi_gap), state) in enumerate(
+            joints
         ):
-            _, _, _, _, s1, xi, dxi, theta1, theta2, s2 = sample
-            rate = _surface_term(s1, s2, rho0, rho1)
-            S = s2 - start + surface
+            e, de = qj - q_refj, dqj - dq_refj  # eq. 11
+            psi, dpsi, ddpsi = gap * decay + psi_inf, dpsi_gap * decay, ddpsi_gap * decay  # eq. 12
+            eps = e / psi
+            if not -dl < eps < du:  # a NaN too
+                raise self._outside_envelope(t, j, e, eps)
+            s1, xi, dxi, theta1, theta2, s2 = _joint_terms(e, de, psi, dpsi, ddpsi, eps, dl, du)
+            s2_0, surface, reaching, phi = state
+            try:
+                rate = _surface_term(s1, s2, rho0, rho1)  # the eq. 22 integrand
+            except OverflowError:  # |s2|^(3/2) beyond the floats: tau is not finite (raised after the loop,
+                overflow = True  # once every joint's envelope is checked)
+                continue
+            S = s2 - (s2_0 if started else s2) + surface
             u_r = a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + a20 * phi * S + reaching
-            acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)
-            sliding.append(S)
-            rates.append(rate)
             sgn = 1.0 if S > 0.0 else -1.0 if S < 0.0 else S  # sgn(S) of eq. 1 (0 and NaN stay)
-            reaching_rates.append(a30 * phi * sgn + a40 * (phi * phi) * S)
-            phi_rates.append(eps_phi if abs(S) >= delta_w else 0.0)  # eps_phi while |S| >= delta_w
-        return columns
+            errors.append(e)
+            bounds.append(psi)
+            sliding.append(S)
+            acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)
+            phi_rate = eps_phi if abs(S) >= delta_w else 0.0  # eps_phi while |S| >= delta_w
+            pending.append((s2, rate, a30 * phi * sgn + a40 * (phi * phi) * S, phi_rate))
+        if overflow:
+            raise NonFiniteError("output tau", t, [math.inf] * self.n)
+        tau = self.computed_torque(inputs[0], inputs[1], np.array(acceleration))
+        extras = {"psi": np.array(bounds), "phi": np.array(self._phi)}
+        return ControlOutput(tau, np.array(errors), np.array(sliding), extras), (t0, pending)
 
-    def _integrate(self, h: float, pending: dict[str, Any]) -> None:
+    def _integrate(self, h: float, pending: tuple[float, list[tuple[float, float, float, float]]]) -> None:
+        """Forward Euler of the eq. 22 integral, the u_r integral and phi (eq. 6, bounded by phi_max)."""
+        t0, joints = pending
         if not self.started:  # t0 and s2(0) are those of the first sample
-            self.t0 = float(pending["t0"])
-            self.s2_0 = np.array(pending["s2_0"])
+            self.t0 = float(t0)
+            self._s2_0 = [s2 for s2, *_ in joints]
             self.started = True
-        self._surface_integral = _euler(self._surface_integral, h, pending["surface_rate"])
-        self._reaching_integral = _euler(self._reaching_integral, h, pending["reaching_rate"])
         phi_max = self.params.phi_max
-        grown = _euler(self._phi, h, pending["phi_rate"])
-        self._phi = [phi_max if value > phi_max else value for value in grown]  # np.minimum's floats
+        surfaces, reachings, phis = [], [], []
+        states = zip(self._surface_integral, self._reaching_integral, self._phi, joints, strict=True)
+        for surface, reaching, phi, (_, rate, reaching_rate, phi_rate) in states:
+            surfaces.append(surface + h * rate)
+            reachings.append(reaching + h * reaching_rate)
+            grown = phi + h * phi_rate
+            phis.append(phi_max if grown > phi_max else grown)  # np.minimum's floats
+        self._surface_integral, self._reaching_integral, self._phi = surfaces, reachings, phis
 
     def initial_extras(self) -> dict[str, np.ndarray]:
         """psi = psi0 and phi = phi(0) before the first sample."""

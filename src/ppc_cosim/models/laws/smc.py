@@ -12,8 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..params import positive
 from .common import BASELINE_SWITCHING_GAIN, FirstOrderSlidingModeLaw, check_elements, parameter
 
@@ -44,7 +42,7 @@ class Smc(FirstOrderSlidingModeLaw):
     parameters_class = SmcParameters
     sliding_description = "Sliding variable S0 = de + c01 e of eq. 30"
 
-    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _surface(self, e: list[float], de: list[float]) -> tuple[list[float], list[float]]:
         """S0 = de + c01 e and dS0/dt - dde = c01 de."""
         c01 = self.params.c01
-        return de + c01 * e, c01 * de
+        return [d + c01 * x for x, d in zip(e, de, strict=True)], [c01 * d for d in de]

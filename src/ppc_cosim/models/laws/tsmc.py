@@ -13,16 +13,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..params import in_open_interval, positive
+from ..robot import RobotModel
 from .common import (
     BASELINE_SWITCHING_GAIN,
     FirstOrderSlidingModeLaw,
     check_elements,
-    guarded_power,
     parameter,
-    sig,
+    sgn,
+    terminal_exponents,
+    terminal_powers,
 )
 
 __all__ = ["TsmcParameters", "Tsmc"]
@@ -60,9 +60,14 @@ class Tsmc(FirstOrderSlidingModeLaw):
     parameters_class = TsmcParameters
     sliding_description = "Sliding variable S1 = de + c11 sig(e)^k11 of eq. 31"
 
-    def surface(self, e: np.ndarray, de: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """S1 and dS1/dt - dde = c11 k11 |e|^(k11 - 1) de (guarded)."""
+    def __init__(self, robot: RobotModel, params: TsmcParameters | None = None) -> None:
+        super().__init__(robot, params)
+        self._exponents = terminal_exponents(self.params.kappa11, self.n)
+
+    def _surface(self, e: list[float], de: list[float]) -> tuple[list[float], list[float]]:
+        """S1 = de + c11 sig(e)^k11 and dS1/dt - dde = c11 k11 |e|^(k11 - 1) de (guarded)."""
         p = self.params
-        S = de + p.c11 * sig(e, p.kappa11)
-        rate = p.c11 * p.kappa11 * guarded_power(e, p.kappa11, p.error_guard) * de
-        return S, rate
+        powers, guarded = terminal_powers(e, self._exponents, p.error_guard)
+        c11, gain = p.c11, p.c11 * p.kappa11
+        S = [d + c11 * (sgn(x) * power) for x, d, power in zip(e, de, powers, strict=True)]
+        return S, [gain * factor * d for factor, d in zip(guarded, de, strict=True)]
