@@ -46,7 +46,9 @@ class ControllerCore(ModelCore):
     q_ref: np.ndarray
     dq_ref: np.ndarray
     ddq_ref: np.ndarray
-    """The inputs (:data:`~ppc_cosim.models.laws.common.INPUT_NAMES`), views of one buffer."""
+    """The inputs (:data:`~ppc_cosim.models.laws.common.INPUT_NAMES`), views of one buffer..."""
+    inputs: np.ndarray
+    """... ``inputs``, their n values each one after the other (made by share_buffer)."""
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -81,15 +83,14 @@ class ControllerCore(ModelCore):
             setattr(self, name, np.array(value, dtype=float))
 
     def advance(self, t: float, h: float) -> bool:
-        output = self.law.compute(t, self.q, self.dq, self.q_ref, self.dq_ref, self.ddq_ref)  # copied there
-        self.law.advance(h)
-        self._publish(output)
+        inputs = self.inputs.reshape(len(INPUT_NAMES), self.n)  # a view of the buffer: the rows q, dq, ...
+        self._publish(self.law.step(t, h, inputs))
         return True
 
     def _publish(self, output: ControlOutput) -> None:
         self.tau, self.e, self.S = output.tau, output.e, output.S
-        for name, value in output.extras.items():  # the law returns fresh arrays: no copy needed
-            setattr(self, name, np.asarray(value, dtype=float))
+        for name, value in output.extras.items():  # fresh float arrays from the law: no copy needed
+            setattr(self, name, value)
 
     def model_state(self) -> dict:
         return {
