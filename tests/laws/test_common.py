@@ -9,7 +9,7 @@ import pytest
 
 from ppc_cosim.errors import NonFiniteError, ParameterError
 from ppc_cosim.models.laws import LAWS, PpcStsmcParameters, sig
-from ppc_cosim.models.laws.common import guarded_power
+from ppc_cosim.models.laws.common import guarded_power, sgn, terminal_exponents, terminal_powers
 
 ALL_LAWS = list(LAWS)
 
@@ -115,3 +115,39 @@ def test_per_joint_parameter_of_the_wrong_length_is_refused(robot6):
     """The paper's three psi0 values on a 6-joint arm raise a ParameterError naming psi0."""
     with pytest.raises(ParameterError, match="psi0"):
         LAWS["PPC_STSMC"](robot6, PpcStsmcParameters(a40=200.0))
+
+
+def test_sgn_is_numpys_sign_for_each_float():
+    """sgn(x) of one float equals np.sign(x) bit for bit, zeros (either sign) and NaN included."""
+    values = [-2.5, -1e-300, -0.0, 0.0, 1e-300, 3.0, -np.inf, np.inf, np.nan]
+    got = np.array([sgn(x) for x in values])
+    assert got.tobytes() == np.sign(np.array(values)).tobytes()
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_terminal_powers_are_the_floats_of_sig_and_guarded_power(n):
+    """terminal_powers gives sgn(e) |e|^k = sig(e)^k and guarded_power(e, k, guard) bit for bit (numpy's
+    power, which differs from Python's ** in the last bit for some e), zeros and tiny errors included."""
+    rng = np.random.default_rng(5)
+    k, guard = 0.7, 1e-6
+    for _ in range(500):
+        e = (
+            rng.normal(0.0, 1.0, n)
+            * 10.0 ** rng.uniform(-9.0, 1.0, n)
+            * rng.choice([1.0, 0.0], n, p=[0.9, 0.1])
+        )
+        powers, guarded = terminal_powers(e.tolist(), terminal_exponents(k, n), guard)
+        signed = [sgn(x) * power for x, power in zip(e.tolist(), powers, strict=True)]
+        assert signed == sig(e, k).tolist()
+        assert guarded == guarded_power(e, k, guard).tolist()
+
+
+def test_computed_torque_returns_a_new_array_each_time(make_law, reference):
+    """Two computed torques never share memory: the first is unchanged by the second (no copy needed)."""
+    law = make_law("SMC")
+    sample = reference.sample(1.0)
+    first = law.computed_torque(sample.q, sample.dq, sample.ddq)
+    kept = first.copy()
+    second = law.computed_torque(sample.q + 0.1, sample.dq, -sample.ddq)
+    assert not np.shares_memory(first, second)
+    np.testing.assert_array_equal(first, kept)
