@@ -1,6 +1,6 @@
 """The proposed controller: prescribed performance + adaptive super-twisting (paper eqs. 11-28).
 
-Per joint (vectorised), with t counted from the first sample:
+Per joint (one loop of float arithmetic over the joints), with t counted from the first sample:
 
     e = q - q_ref, de = dq - dq_ref                                     (eq. 11, rad, rad/s)
     psi = (psi0 - psi_inf) exp(-mu t) + psi_inf                         (eq. 12, rad)
@@ -309,18 +309,19 @@ class PpcStsmc(ControlLaw):
             s2_0, surface, reaching, phi = state
             try:
                 rate = _surface_term(s1, s2, rho0, rho1)  # the eq. 22 integrand
-            except OverflowError:  # |s2|^(3/2) beyond the floats: tau is not finite (raised after the loop,
-                overflow = True  # once every joint's envelope is checked)
+            except OverflowError:  # |s2|^(3/2) beyond the floats: a non-finite torque, raised after the
+                overflow = True  # loop so that a later joint's envelope violation is raised first
                 continue
-            S = s2 - (s2_0 if started else s2) + surface
+            S = s2 - (s2_0 if started else s2) + surface  # eq. 22
+            # u_r with a1 = a10 sqrt(phi), a2 = a20 phi (eq. 7)
             u_r = a10 * math.sqrt(phi) * math.copysign(math.sqrt(abs(S)), S) + a20 * phi * S + reaching
             sgn = 1.0 if S > 0.0 else -1.0 if S < 0.0 else S  # sgn(S) of eq. 1 (0 and NaN stay)
             errors.append(e)
             bounds.append(psi)
             sliding.append(S)
-            acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)
+            acceleration.append(ddq - theta2 - (dxi * theta1 + rate + u_r) / xi)  # eq. 26
             phi_rate = eps_phi if abs(S) >= delta_w else 0.0  # eps_phi while |S| >= delta_w
-            pending.append((s2, rate, a30 * phi * sgn + a40 * (phi * phi) * S, phi_rate))
+            pending.append((s2, rate, a30 * phi * sgn + a40 * (phi * phi) * S, phi_rate))  # u_r's integrand
         if overflow:
             raise NonFiniteError("output tau", t, [math.inf] * self.n)
         tau = self.computed_torque(inputs[0], inputs[1], np.array(acceleration))
