@@ -112,6 +112,28 @@ def test_euler_is_the_papers_explicit_euler(robot):
     np.testing.assert_array_equal(plant.dq, dq + 1e-3 * ddq)
 
 
+@pytest.mark.parametrize("fixture", ["robot", "robot6"])
+def test_rk4_step_is_the_classical_formula_on_acceleration(fixture, request):
+    """Without a reversal, a step is classical RK4 of acceleration() on arrays, bit for bit (3, 6 joints)."""
+    robot = request.getfixturevalue(fixture)
+    n = robot.n
+    dq0 = np.linspace(0.5, 1.0, n)  # far enough from zero for no Coulomb reversal within h
+    plant = ManipulatorPlant(robot, PlantParameters(disturbance_amplitude=0.5), dq0=dq0)
+    q, dq, tau, t, h = plant.q.copy(), plant.dq.copy(), np.linspace(-2.0, 3.0, n), 0.3, 1e-4
+    sign = np.sign(dq)
+    a1 = plant.acceleration(t, q, dq, tau, sign)
+    q2, dq2 = q + 0.5 * h * dq, dq + 0.5 * h * a1
+    a2 = plant.acceleration(t + 0.5 * h, q2, dq2, tau, sign)
+    q3, dq3 = q + 0.5 * h * dq2, dq + 0.5 * h * a2
+    a3 = plant.acceleration(t + 0.5 * h, q3, dq3, tau, sign)
+    q4, dq4 = q + h * dq3, dq + h * a3
+    a4 = plant.acceleration(t + h, q4, dq4, tau, sign)
+    plant.step(t, h, tau)
+    np.testing.assert_array_equal(np.sign(plant.dq), sign)  # the premise: no reversal
+    np.testing.assert_array_equal(plant.q, q + h / 6.0 * (dq + 2.0 * dq2 + 2.0 * dq3 + dq4))
+    np.testing.assert_array_equal(plant.dq, dq + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+
+
 def test_rk4_converges_at_fourth_order_on_smooth_dynamics(robot):
     """Without Coulomb friction, halving the RK4 step divides the error by about 16."""
     params = {"coulomb": 0.0, "viscous": 2.0, "disturbance_amplitude": 5.0}
@@ -153,6 +175,27 @@ def test_non_finite_torque_and_divergence_are_detected(robot):
         with pytest.raises(NonFiniteError, match="diverged"):
             plant.step(0.0, 1e-3, np.array([0.0, huge, 0.0]))
     np.testing.assert_array_equal(plant.q, q)
+
+
+def test_a_torque_of_the_wrong_length_is_rejected(robot):
+    """A torque vector without one element per joint raises ParameterError naming tau; the state stays."""
+    plant = ManipulatorPlant(robot)
+    q = plant.q.copy()
+    for tau in (np.zeros(2), np.zeros(4), 1.0):
+        with pytest.raises(ParameterError, match=r"tau = .* expected 3 numbers"):
+            plant.step(0.0, 1e-3, tau)
+    np.testing.assert_array_equal(plant.q, q)
+
+
+def test_the_integrators_friction_branch_is_numpys_sign():
+    """The step's sgn, on floats, is np.sign: -1, 0 (also for -0.0), 1, and NaN for NaN."""
+    from ppc_cosim.models.plant import _signs
+
+    values = [2.5, -1e-300, 0.0, -0.0, float("inf"), float("-inf"), float("nan")]
+    expected = np.sign(np.array(values))
+    got = np.array(_signs(values))
+    np.testing.assert_array_equal(got, expected)
+    np.testing.assert_array_equal(np.signbit(got), np.signbit(expected))
 
 
 @pytest.mark.parametrize(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ppc_cosim.errors import RobotDescriptionError
@@ -79,6 +80,14 @@ def test_dynamics_terms_are_consistent(robot):
     np.testing.assert_allclose(
         robot.coriolis_matrix(q, dq) @ dq + robot.gravity(q), robot.nonlinear_effects(q, dq), atol=1e-10
     )
+
+
+def test_forward_dynamics_of_float_lists_returns_the_same_floats(robot):
+    """forward_dynamics_of on lists gives, as a list, exactly pinocchio's aba on the arrays."""
+    rng = np.random.default_rng(5)
+    q, dq, tau = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-50, 50, 3)
+    expected = pin.aba(robot.model, robot.model.createData(), q, dq, tau).tolist()
+    assert robot.forward_dynamics_of(q.tolist(), dq.tolist(), tau.tolist()) == expected
 
 
 def test_scaled_model_scales_m_c_g_exactly(robot):

@@ -6,6 +6,13 @@ with the true M, C, G equal to the nominal (Table 1) ones divided by
 (1 - mismatch) (Table 2: dM = 0.2 M), Fr_i = coulomb_i sgn(dq_i) + viscous_i dq_i
 and tau_d,i = A_i sin(w t). The state is integrated over each step with the
 torque held (zero-order hold), by fixed-step RK4 or the paper's explicit Euler.
+
+:meth:`ManipulatorPlant.step` integrates on lists of floats, not arrays: on a few joints each
+numpy operation costs more than a Python loop over them, a plain ``for`` loop less than
+``any()``/``all()`` over a generator, and on Python 3.11 ``zip(..., strict=...)`` a third more than
+``zip`` (the lists all have one element per joint by construction). Every element goes through
+the same operations in the same order as in the array methods (:meth:`ManipulatorPlant.acceleration`),
+so the floats are the same.
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import NonFiniteError, ParameterError
-from .params import all_finite, finite, parameter, positive, positive_int, vector
+from .params import finite, parameter, positive, positive_int, vector
 from .robot import RobotModel
 
 __all__ = [
@@ -148,6 +155,9 @@ class ManipulatorPlant:
             noise_dq=vector("noise_dq_std", params.noise_dq_std, n, minimum=0.0),
             noisy=bool(np.any(params.noise_q_std) or np.any(params.noise_dq_std)),
         )
+        self._amplitude = self._p.amplitude.tolist()  # the step's float copies of the arrays above
+        self._coulomb = self._p.coulomb.tolist()
+        self._viscous = self._p.viscous.tolist()
         self.t0 = float(t0)
         self.q0 = np.array(vector("q0", np.zeros(n) if q0 is None else q0, n))
         self.dq0 = np.array(vector("dq0", np.zeros(n) if dq0 is None else dq0, n))
@@ -205,35 +215,51 @@ class ManipulatorPlant:
 
         Raises :class:`NonFiniteError` if tau or the new state is not finite or
         a joint speed exceeds ``max_joint_speed``; the state is then unchanged.
+        The substeps work on plain floats, the same operations in the same order
+        as :meth:`acceleration` on arrays (the same floats, without numpy's
+        per-operation cost on a few joints).
         """
         tau = np.asarray(tau, dtype=float)
-        if not all_finite(tau):
+        if tau.shape != self.q.shape:
+            raise ParameterError("tau", tau.tolist(), f"{self.n} numbers (one per joint)")
+        torque = tau.tolist()
+        if not all(map(math.isfinite, torque)):
             bad = ", ".join(f"tau[{i + 1}]" for i in np.flatnonzero(~np.isfinite(tau)))
-            raise NonFiniteError(f"input {bad}", t, tau.tolist())
-        q, dq = self.q, self.dq
+            raise NonFiniteError(f"input {bad}", t, torque)
+        q, dq = self.q.tolist(), self.dq.tolist()
         k = self._p.substeps
         dt = h / k
         for i in range(k):
             ts = t + i * dt
             if self._p.euler:
-                ddq = self.acceleration(ts, q, dq, tau)
-                q, dq = q + dt * dq, dq + dt * ddq
+                ddq = self._acceleration(ts, q, dq, torque, _signs(dq))
+                q, dq = _plus_scaled(q, dt, dq), _plus_scaled(dq, dt, ddq)
             else:
-                q, dq = self._rk4_piecewise(ts, dt, q, dq, tau)
-        # |dq_i| <= max_speed is False for a NaN too: one pass tests divergence and non-finite speeds
-        limit = self._p.max_speed
-        if not (all(abs(v) <= limit for v in dq.tolist()) and all_finite(q)):
+                q, dq = self._rk4_piecewise(ts, dt, q, dq, torque)
+        if not (_within(dq, self._p.max_speed) and all(map(math.isfinite, q))):
             raise NonFiniteError(
                 "plant state diverged (non-finite, or |dq| above max_joint_speed ="
                 f" {self._p.max_speed:g} rad/s) in this step; (q, dq)",
                 t + h,
-                np.concatenate([q, dq]).tolist(),
+                q + dq,
             )
-        self.q, self.dq, self.t = q, dq, t + h
+        self.q, self.dq, self.t = np.array(q), np.array(dq), t + h
+
+    def _net_torque(self, t: float, tau: list[float], sign: list[float], dq: list[float]) -> list[float]:
+        """tau - tau_d(t) - Fr(dq) with sgn(dq) = ``sign``, N m (:meth:`acceleration`'s rounding)."""
+        s = math.sin(self._p.frequency * t)
+        terms = zip(tau, self._amplitude, self._coulomb, sign, self._viscous, dq)  # noqa: B905 (module note)
+        return [u - a * s - (c * g + v * w) for u, a, c, g, v, w in terms]
+
+    def _acceleration(
+        self, t: float, q: list[float], dq: list[float], tau: list[float], sign: list[float]
+    ) -> list[float]:
+        """:meth:`acceleration` on floats: ddq = FD(q, dq, tau - tau_d(t) - Fr(dq)), sgn(dq) = ``sign``."""
+        return self.true_model.forward_dynamics_of(q, dq, self._net_torque(t, tau, sign, dq))
 
     def _rk4_piecewise(
-        self, t: float, dt: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+        self, t: float, dt: float, q: list[float], dq: list[float], tau: list[float]
+    ) -> tuple[list[float], list[float]]:
         """One RK4 substep that resolves a joint-velocity reversal of the Coulomb term.
 
         The friction branch sgn(dq) is held over the substep, so each RK4 step
@@ -243,16 +269,15 @@ class ManipulatorPlant:
         """
         remaining = dt
         for _ in range(_MAX_REVERSALS_PER_SUBSTEP):
-            sign = np.sign(dq)
+            sign = _signs(dq)
             q_new, dq_new = self._rk4(t, remaining, q, dq, tau, sign)
-            moving = sign != 0.0
-            if not ((np.sign(dq_new) != sign) & moving).any():
+            if not _reverses(sign, dq_new):
                 return q_new, dq_new
             lo, hi = 0.0, remaining
             for _ in range(_BISECTIONS):
                 mid = 0.5 * (lo + hi)
                 _, dq_mid = self._rk4(t, mid, q, dq, tau, sign)
-                if ((np.sign(dq_mid) != sign) & moving).any():
+                if _reverses(sign, dq_mid):
                     hi = mid
                 else:
                     lo = mid
@@ -260,29 +285,27 @@ class ManipulatorPlant:
             t, remaining = t + hi, remaining - hi
             if remaining <= 0.0:
                 return q, dq
-        return self._rk4(t, remaining, q, dq, tau, np.sign(dq))
+        return self._rk4(t, remaining, q, dq, tau, _signs(dq))
 
     def _rk4(
-        self, t: float, dt: float, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, sign: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """One RK4 step of dt from (q, dq) at t with tau held and the friction branch ``sign`` fixed."""
-        # acceleration() term by term (the same rounding), with the substep's constants computed once:
-        # ddq = FD(q, dq, (tau - tau_d(t)) - (coulomb sgn + viscous dq))
-        forward_dynamics = self.true_model.forward_dynamics
-        viscous = self._p.viscous
-        coulomb = self._p.coulomb * sign
+        self, t: float, dt: float, q: list[float], dq: list[float], tau: list[float], sign: list[float]
+    ) -> tuple[list[float], list[float]]:
+        """One RK4 step of dt from (q, dq) at t with tau held and the friction branch ``sign`` fixed.
+
+        Stage j: ddq_j = :meth:`acceleration` (t_j, q_j, dq_j) on that branch; then
+        q+ = q + dt/6 (dq + 2 dq2 + 2 dq3 + dq4), dq+ likewise with ddq_j.
+        """
+        acceleration = self._acceleration
         half = 0.5 * dt
-        drive_mid = tau - self.disturbance(t + half)
-        a1 = forward_dynamics(q, dq, tau - self.disturbance(t) - (coulomb + viscous * dq))
-        q2, dq2 = q + half * dq, dq + half * a1
-        a2 = forward_dynamics(q2, dq2, drive_mid - (coulomb + viscous * dq2))
-        q3, dq3 = q + half * dq2, dq + half * a2
-        a3 = forward_dynamics(q3, dq3, drive_mid - (coulomb + viscous * dq3))
-        q4, dq4 = q + dt * dq3, dq + dt * a3
-        a4 = forward_dynamics(q4, dq4, tau - self.disturbance(t + dt) - (coulomb + viscous * dq4))
-        q_new = q + dt / 6.0 * (dq + 2.0 * dq2 + 2.0 * dq3 + dq4)
-        dq_new = dq + dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        return q_new, dq_new
+        a1 = acceleration(t, q, dq, tau, sign)
+        q2, dq2 = _plus_scaled(q, half, dq), _plus_scaled(dq, half, a1)
+        a2 = acceleration(t + half, q2, dq2, tau, sign)
+        q3, dq3 = _plus_scaled(q, half, dq2), _plus_scaled(dq, half, a2)
+        a3 = acceleration(t + half, q3, dq3, tau, sign)
+        q4, dq4 = _plus_scaled(q, dt, dq3), _plus_scaled(dq, dt, a3)
+        a4 = acceleration(t + dt, q4, dq4, tau, sign)
+        sixth = dt / 6.0
+        return _rk4_sum(q, sixth, dq, dq2, dq3, dq4), _rk4_sum(dq, sixth, a1, a2, a3, a4)
 
     def get_state(self) -> dict:
         """The full internal state, JSON-serialisable (for FMU get/set state)."""
@@ -299,3 +322,37 @@ class ManipulatorPlant:
         self.q = np.array(state["q"], dtype=float)
         self.dq = np.array(state["dq"], dtype=float)
         self._rng.bit_generator.state = state["rng"]
+
+
+def _signs(values: list[float]) -> list[float]:
+    """np.sign of each value: 1.0, -1.0 or 0.0 (for -0.0 too), and NaN for NaN; the Coulomb term's branch."""
+    return [1.0 if v > 0.0 else -1.0 if v < 0.0 else 0.0 if v == 0.0 else v for v in values]
+
+
+def _reverses(sign: list[float], dq: list[float]) -> bool:
+    """True if a joint moving on branch ``sign`` (sgn != 0) has a speed of another sign, 0 or NaN."""
+    for s, v in zip(sign, dq):  # noqa: B905, SIM110 (module note)
+        if s != 0.0 and not s * v > 0.0:
+            return True
+    return False
+
+
+def _within(dq: list[float], limit: float) -> bool:
+    """True if every |dq_i| <= limit (False for a NaN too: one pass finds divergence and NaN speeds)."""
+    for v in dq:  # noqa: SIM110 (module note)
+        if not abs(v) <= limit:
+            return False
+    return True
+
+
+def _plus_scaled(x: list[float], scale: float, y: list[float]) -> list[float]:
+    """x + scale y, element by element."""
+    return [a + scale * b for a, b in zip(x, y)]  # noqa: B905 (module note)
+
+
+def _rk4_sum(
+    x: list[float], sixth: float, k1: list[float], k2: list[float], k3: list[float], k4: list[float]
+) -> list[float]:
+    """x + dt/6 (k1 + 2 k2 + 2 k3 + k4), element by element, with ``sixth`` = dt/6."""
+    slopes = zip(x, k1, k2, k3, k4)  # noqa: B905 (module note)
+    return [a + sixth * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in slopes]

@@ -127,6 +127,10 @@ class RobotModel:
         """ddq = M^-1 (tau - C dq - G), rad/s^2 (articulated-body algorithm)."""
         return pin.aba(self.model, self.data, q, dq, tau).copy()
 
+    def forward_dynamics_of(self, q: list[float], dq: list[float], tau: list[float]) -> list[float]:
+        """:meth:`forward_dynamics` of float lists, as a list (the same floats), rad/s^2."""
+        return pin.aba(self.model, self.data, np.array(q), np.array(dq), np.array(tau)).tolist()
+
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """tau = M ddq + C dq + G, N m (recursive Newton-Euler)."""
         return pin.rnea(self.model, self.data, q, dq, ddq).copy()
