@@ -51,6 +51,15 @@ def test_a_changed_step_or_a_step_back_is_served_exactly(trajectory):
         assert_is_sample(grid.after_step(t, h), trajectory, t + h)
 
 
+def test_stepping_on_after_a_step_back_serves_the_new_steps(trajectory):
+    """After a step back within a block (a restored state), the following grid steps give sample(t + h)."""
+    grid = ReferenceGrid(trajectory, 0.0, stop=1.0, block=100)
+    h = 1e-3
+    for k in (*range(10), *range(3, 12), 150, 151, 40, 41):
+        assert_is_sample(grid.after_step(k * h, h), trajectory, k * h + h)
+    assert grid.on_grid
+
+
 def test_the_reference_error_is_raised_at_the_step_that_needs_it(robot):
     """A path leaving the reach mid-block raises the reference's own error at that step, not earlier."""
     reach = ReferenceTrajectory(robot)

@@ -127,10 +127,14 @@ def test_pinocchio_gravity_is_standard(robot):
 
 
 def test_jacobians_of_many_configurations_are_the_single_ones(robot):
-    """ee_jacobians and ee_jacobian_dots of 50 random rows are ee_jacobian and ee_jacobian_dot bit for bit."""
+    """ee_jacobians and ee_jacobian_dots of 50 random rows are ee_jacobian and ee_jacobian_dot bit for bit,
+    as C-contiguous (N, 3, n) arrays (the layout numpy's matmul then sees)."""
     rng = np.random.default_rng(5)
     qs, dqs = rng.uniform(-2, 2, (50, 3)), rng.uniform(-2, 2, (50, 3))
-    np.testing.assert_array_equal(robot.ee_jacobians(qs), [robot.ee_jacobian(q) for q in qs])
+    jacobians, jacobian_dots = robot.ee_jacobians(qs), robot.ee_jacobian_dots(qs, dqs)
+    np.testing.assert_array_equal(jacobians, [robot.ee_jacobian(q) for q in qs])
     np.testing.assert_array_equal(
-        robot.ee_jacobian_dots(qs, dqs), [robot.ee_jacobian_dot(q, dq) for q, dq in zip(qs, dqs, strict=True)]
+        jacobian_dots, [robot.ee_jacobian_dot(q, dq) for q, dq in zip(qs, dqs, strict=True)]
     )
+    assert jacobians.flags.c_contiguous and jacobian_dots.flags.c_contiguous
+    assert jacobians.shape == jacobian_dots.shape == (50, 3, 3)

@@ -40,6 +40,8 @@ class ReferenceGrid:
         self._first = 0
         self._starts: list[float] = []  # t_k of the block's steps
         self._rows: tuple[np.ndarray, ...] = ()
+        self._count = 0  # rows computed in the block (fewer than its steps where the path ends)
+        self._next = 0  # the row after the one served last: the usual next step's
 
     def after_step(self, t: float, h: float) -> ReferenceRow:
         """The reference at t + h (its arrays are not to be modified)."""
@@ -52,6 +54,17 @@ class ReferenceGrid:
 
     def _index(self, t: float, h: float) -> int | None:
         """The row of step (t, h) in the current block, computing the block if needed; None: off the grid."""
+        index = self._next
+        if index < self._count and h == self._h and self._starts[index] == t and self.on_grid:
+            self._next = index + 1  # the step after the last one: its row, without the search below
+            return index
+        index = self._search(t, h)
+        if index is not None:
+            self._next = index + 1
+        return index
+
+    def _search(self, t: float, h: float) -> int | None:
+        """:meth:`_index` of any step: its row from t = t0 + k h, computing the block if needed."""
         if not (self.on_grid and h > 0.0 and t >= self.t0 and math.isfinite(t + h)):
             return None
         k = round((t - self.t0) / h)
@@ -62,7 +75,7 @@ class ReferenceGrid:
             if self._starts[0] != t:  # not this host's clock: sample every step from now on
                 self.on_grid = False
                 return None
-        if index >= len(self._rows[0]) or self._starts[index] != t:
+        if index >= self._count or self._starts[index] != t:
             return None  # past the computable reference, or a time off the grid
         return index
 
@@ -76,3 +89,4 @@ class ReferenceGrid:
         self._h, self._first = h, k
         self._starts = starts.tolist()
         self._rows = (samples.q, samples.dq, samples.ddq, samples.ee)
+        self._count = samples.count

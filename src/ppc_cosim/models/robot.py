@@ -163,20 +163,20 @@ class RobotModel:
 
     def ee_jacobians(self, qs: np.ndarray) -> np.ndarray:
         """:meth:`ee_jacobian` at every row of ``qs`` (N, n), (N, 3, n): the same Pinocchio call per row."""
-        out = np.empty((len(qs), 3, self.n))
+        out = np.empty((len(qs), 6, self.n))  # whole 6 x n results: cheaper to store than their rows 0-2
         model, data, frame = self.model, self.data, self.ee_frame_id
         for k, q in enumerate(qs):
-            out[k] = pin.computeFrameJacobian(model, data, q, frame, _WORLD_ALIGNED)[:3]
-        return out
+            out[k] = pin.computeFrameJacobian(model, data, q, frame, _WORLD_ALIGNED)
+        return np.ascontiguousarray(out[:, :3])
 
     def ee_jacobian_dots(self, qs: np.ndarray, dqs: np.ndarray) -> np.ndarray:
         """:meth:`ee_jacobian_dot` at every row of ``qs``, ``dqs`` (N, n), (N, 3, n): the same calls."""
-        out = np.empty((len(qs), 3, self.n))
+        out = np.empty((len(qs), 6, self.n))  # as in ee_jacobians
         model, data, frame = self.model, self.data, self.ee_frame_id
         for k, (q, dq) in enumerate(zip(qs, dqs, strict=True)):
             pin.computeJointJacobiansTimeVariation(model, data, q, dq)
-            out[k] = pin.getFrameJacobianTimeVariation(model, data, frame, _WORLD_ALIGNED)[:3]
-        return out
+            out[k] = pin.getFrameJacobianTimeVariation(model, data, frame, _WORLD_ALIGNED)
+        return np.ascontiguousarray(out[:, :3])
 
 
 def _check_serial_chain(model: pin.Model, source: Path | None) -> None:
