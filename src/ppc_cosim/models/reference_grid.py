@@ -58,10 +58,10 @@ class ReferenceGrid:
         if index < self._count and h == self._h and self._starts[index] == t and self.on_grid:
             self._next = index + 1  # the step after the last one: its row, without the search below
             return index
-        index = self._search(t, h)
-        if index is not None:
-            self._next = index + 1
-        return index
+        found = self._search(t, h)
+        if found is not None:
+            self._next = found + 1
+        return found
 
     def _search(self, t: float, h: float) -> int | None:
         """:meth:`_index` of any step: its row from t = t0 + k h, computing the block if needed."""
