@@ -63,6 +63,22 @@ def test_sine_derivatives_are_finite_differences_of_q_ref(t):
     )
 
 
+def test_one_sample_of_the_sines_is_the_vectorised_row_bit_for_bit():
+    """sample(t) of the sines equals the row of samples(times) at t exactly, for any joint values."""
+    params = JointPath(
+        offset=(0.1, -0.2, 0.3),
+        amplitude=(0.5, 0.25, 1.5),
+        frequency=(0.3, 1.7, 0.05),
+        phase_angle=(0, 1, -2),
+    )
+    trajectory = JointTrajectory(params, 3)
+    times = np.concatenate([np.arange(0.0, 5.0, 0.013), np.random.default_rng(3).uniform(-500, 500, 200)])
+    rows = trajectory.samples(times)
+    for k, t in enumerate(times.tolist()):
+        for one, many in zip(trajectory.sample(t), rows, strict=True):
+            assert one.tobytes() == many[k].tobytes()
+
+
 def test_a_scalar_is_broadcast_to_every_joint():
     """A scalar field gives every joint the same value (six joints here)."""
     q, _, _ = JointTrajectory(JointPath(offset=0.4, amplitude=0.0), 6).sample(2.0)

@@ -175,14 +175,19 @@ class JointTrajectory:
                     f" ([{first:g}, {last:g}] s): a table is not extrapolated"
                 )
             return self.spline.evaluate(times)
-        angle = self.omega[None, :] * times[:, None] + self.phase[None, :]
+        return self._sines(self.omega[None, :] * times[:, None] + self.phase[None, :])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_ref, dq_ref, ddq_ref) at time t (s), each of shape (n,)."""
+        if self.spline is None:  # the sines on (n,) arrays: the same floats as a row of samples()
+            return self._sines(self.omega * t + self.phase)
+        q, dq, ddq = self.samples(np.array([t]))
+        return q[0], dq[0], ddq[0]
+
+    def _sines(self, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_ref, dq_ref, ddq_ref) of the sines at ``angle`` = 2 pi f t + phase_angle (last axis: joints)."""
         sine, cosine = np.sin(angle), np.cos(angle)
         q = self.offset + self.amplitude * sine
         dq = self.amplitude * self.omega * cosine
         ddq = -self.amplitude * self.omega**2 * sine
         return q, dq, ddq
-
-    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q_ref, dq_ref, ddq_ref) at time t (s), each of shape (n,)."""
-        q, dq, ddq = self.samples(np.array([t]))
-        return q[0], dq[0], ddq[0]
