@@ -245,17 +245,17 @@ class ManipulatorPlant:
             )
         self.q, self.dq, self.t = np.array(q), np.array(dq), t + h
 
-    def _net_torque(self, t: float, tau: list[float], sign: list[float], dq: list[float]) -> list[float]:
-        """tau - tau_d(t) - Fr(dq) with sgn(dq) = ``sign``, N m (:meth:`acceleration`'s rounding)."""
-        s = math.sin(self._p.frequency * t)
-        terms = zip(tau, self._amplitude, self._coulomb, sign, self._viscous, dq)  # noqa: B905 (module note)
-        return [u - a * s - (c * g + v * w) for u, a, c, g, v, w in terms]
-
     def _acceleration(
         self, t: float, q: list[float], dq: list[float], tau: list[float], sign: list[float]
     ) -> list[float]:
-        """:meth:`acceleration` on floats: ddq = FD(q, dq, tau - tau_d(t) - Fr(dq)), sgn(dq) = ``sign``."""
-        return self.true_model.forward_dynamics_of(q, dq, self._net_torque(t, tau, sign, dq))
+        """:meth:`acceleration` on floats: ddq = FD(q, dq, tau - tau_d(t) - Fr(dq)), sgn(dq) = ``sign``.
+
+        tau_d = A sin(w t), Fr = coulomb sgn + viscous dq, rounded as :meth:`acceleration` does.
+        """
+        s = math.sin(self._p.frequency * t)
+        terms = zip(tau, self._amplitude, self._coulomb, sign, self._viscous, dq)  # noqa: B905 (module note)
+        net = [u - a * s - (c * g + v * w) for u, a, c, g, v, w in terms]
+        return self.true_model.forward_dynamics_of(q, dq, net)
 
     def _rk4_piecewise(
         self, t: float, dt: float, q: list[float], dq: list[float], tau: list[float]
