@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ppc_cosim.errors import RobotDescriptionError
@@ -81,6 +82,14 @@ def test_dynamics_terms_are_consistent(robot):
     )
 
 
+def test_forward_dynamics_of_float_lists_returns_the_same_floats(robot):
+    """forward_dynamics_of on lists gives, as a list, exactly pinocchio's aba on the arrays."""
+    rng = np.random.default_rng(5)
+    q, dq, tau = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-50, 50, 3)
+    expected = pin.aba(robot.model, robot.model.createData(), q, dq, tau).tolist()
+    assert robot.forward_dynamics_of(q.tolist(), dq.tolist(), tau.tolist()) == expected
+
+
 def test_scaled_model_scales_m_c_g_exactly(robot):
     """Scaling inertias by f multiplies M, C dq and G by f (the basis of the mismatch)."""
     rng = np.random.default_rng(4)
@@ -118,10 +127,14 @@ def test_pinocchio_gravity_is_standard(robot):
 
 
 def test_jacobians_of_many_configurations_are_the_single_ones(robot):
-    """ee_jacobians and ee_jacobian_dots of 50 random rows are ee_jacobian and ee_jacobian_dot bit for bit."""
+    """ee_jacobians and ee_jacobian_dots of 50 random rows are ee_jacobian and ee_jacobian_dot bit for bit,
+    as C-contiguous (N, 3, n) arrays (the layout numpy's matmul then sees)."""
     rng = np.random.default_rng(5)
     qs, dqs = rng.uniform(-2, 2, (50, 3)), rng.uniform(-2, 2, (50, 3))
-    np.testing.assert_array_equal(robot.ee_jacobians(qs), [robot.ee_jacobian(q) for q in qs])
+    jacobians, jacobian_dots = robot.ee_jacobians(qs), robot.ee_jacobian_dots(qs, dqs)
+    np.testing.assert_array_equal(jacobians, [robot.ee_jacobian(q) for q in qs])
     np.testing.assert_array_equal(
-        robot.ee_jacobian_dots(qs, dqs), [robot.ee_jacobian_dot(q, dq) for q, dq in zip(qs, dqs, strict=True)]
+        jacobian_dots, [robot.ee_jacobian_dot(q, dq) for q, dq in zip(qs, dqs, strict=True)]
     )
+    assert jacobians.flags.c_contiguous and jacobian_dots.flags.c_contiguous
+    assert jacobians.shape == jacobian_dots.shape == (50, 3, 3)
