@@ -90,6 +90,16 @@ def test_forward_dynamics_of_float_lists_returns_the_same_floats(robot):
     assert robot.forward_dynamics_of(q.tolist(), dq.tolist(), tau.tolist()) == expected
 
 
+def test_inverse_dynamics_returns_a_new_array_each_call(robot):
+    """inverse_dynamics hands out pinocchio's fresh result: a second call leaves the first unchanged."""
+    q, dq = np.array([0.3, 1.0, -0.5]), np.array([0.2, -0.1, 0.4])
+    first = robot.inverse_dynamics(q, dq, np.ones(3))
+    kept = first.copy()
+    second = robot.inverse_dynamics(q + 0.1, dq, -np.ones(3))
+    assert not np.shares_memory(first, second)
+    np.testing.assert_array_equal(first, kept)
+
+
 def test_scaled_model_scales_m_c_g_exactly(robot):
     """Scaling inertias by f multiplies M, C dq and G by f (the basis of the mismatch)."""
     rng = np.random.default_rng(4)

@@ -132,8 +132,8 @@ class RobotModel:
         return pin.aba(self.model, self.data, np.array(q), np.array(dq), np.array(tau)).tolist()
 
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """tau = M ddq + C dq + G, N m (recursive Newton-Euler)."""
-        return pin.rnea(self.model, self.data, q, dq, ddq).copy()
+        """tau = M ddq + C dq + G, N m (recursive Newton-Euler; pinocchio's rnea returns a new array)."""
+        return pin.rnea(self.model, self.data, q, dq, ddq)
 
     def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
         """0.5 dq^T M(q) dq, J."""

@@ -30,7 +30,6 @@ from types import MappingProxyType
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from ...errors import NonFiniteError, ParameterError
 from ..params import field_default, finite, parameter, vector
@@ -263,9 +262,8 @@ class ControlLaw(ABC):
         self._pending = None
 
     def computed_torque(self, q: np.ndarray, dq: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
-        """Nominal inverse dynamics M^(q) a + C^(q, dq) dq + G^(q), N m (paper eq. 10, Table 1): the
-        robot's inverse_dynamics without its copy, as pinocchio's rnea returns a new array."""
-        return pin.rnea(self.robot.model, self.robot.data, q, dq, acceleration)
+        """Nominal inverse dynamics M^(q) a + C^(q, dq) dq + G^(q), N m (paper eq. 10, Table 1)."""
+        return self.robot.inverse_dynamics(q, dq, acceleration)
 
     @abstractmethod
     def _compute(self, t: float, inputs: np.ndarray) -> Computed:
