@@ -328,6 +328,7 @@ def _steps(
     Gauss-Seidel: one group per instance, in the scenario's order; Jacobi: one group of every
     instance (all see the outputs of t_k)."""
     take = values.take  # the ndarray method: np.take adds a Python wrapper per call
+    every = len(rec_idx) == len(values) and bool((rec_idx == np.arange(len(values))).all())
     k = k0
     try:
         for row, k in enumerate(range(k0, k1), start=1):
@@ -350,6 +351,9 @@ def _steps(
                         status = s.get_fn(*s.get_args)
                         if status > 1:
                             s.check(s.GET_CALL, status, t + h)
-            take(rec_idx, out=record[row])
+            if every:  # every value, in order: a plain copy is half the time of take
+                record[row] = values
+            else:
+                take(rec_idx, out=record[row])
     except _FailureError as failure:
         raise _StepError(k, failure) from None
