@@ -49,6 +49,11 @@ class VectorSlave(SlaveCore, Fmi2Slave):
         self._set_plans: dict[tuple[int, ...], _Plan] = {}
         self._fetchers: dict[tuple[int, ...], Callable[[Sequence[int]], list[float]]] = {}
         self._storers: dict[tuple[int, ...], Callable[[Sequence[int], Sequence[float]], None]] = {}
+        # the last call's value references and its fetcher / storer, tried first (see get_real)
+        self._get_vrs: list[int] | None = None
+        self._get_fetch: Callable[[Sequence[int]], list[float]] = super().get_real
+        self._set_vrs: list[int] | None = None
+        self._set_store: Callable[[Sequence[int], Sequence[float]], None] = super().set_real
 
     # --- variable registration -------------------------------------------------
     def _register(self, var: ScalarVariable, unit: str | None) -> None:
@@ -139,19 +144,32 @@ class VectorSlave(SlaveCore, Fmi2Slave):
         )
 
     def get_real(self, vrs: Sequence[int]) -> list[float]:
-        """fmi2GetReal: the values as slices of the vector attributes (same values as the getters)."""
+        """fmi2GetReal: the values as slices of the vector attributes (same values as the getters).
+
+        pythonfmu passes a new list at every call, and a host's transfer repeats the same value
+        references step after step: the last call's fetcher is tried first, at the cost of one
+        list comparison (hashing a tuple of them for the cache costs three times that).
+        """
+        if type(vrs) is list and vrs == self._get_vrs:
+            return self._get_fetch(vrs)
         key = tuple(vrs)
         fetch = self._fetchers.get(key)
         if fetch is None:
             fetch = self._fetchers[key] = self._fetcher(self._plan(key, self._get_plans, self._slots))
+        self._get_vrs, self._get_fetch = list(key), fetch
         return fetch(vrs)
 
     def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
-        """fmi2SetReal: writes slices of the vector attributes (same effect as the setters)."""
+        """fmi2SetReal: writes slices of the vector attributes (same effect as the setters); the
+        last call's storer is tried first (as in :meth:`get_real`)."""
+        if type(vrs) is list and vrs == self._set_vrs:
+            self._set_store(vrs, values)
+            return
         key = tuple(vrs)
         store = self._storers.get(key)
         if store is None:
             store = self._storers[key] = self._storer(self._plan(key, self._set_plans, self._settable))
+        self._set_vrs, self._set_store = list(key), store
         store(vrs, values)
 
     def _fetcher(self, plan: _Plan) -> Callable[[Sequence[int]], list[float]]:
