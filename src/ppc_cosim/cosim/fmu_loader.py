@@ -256,6 +256,9 @@ class LoadedFMU:
             forget(self._key)
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             raise FMUFileError(f"{info.path}: cannot load the FMU's binary: {exc}") from None
+        self.runs_python = _slave_module_file(self._unzip_dir).is_file()
+        """True if the binary is pythonfmu's (or pythonfmu3's): its slave is Python code that runs in this
+        interpreter (it names its module in resources/slavemodule.txt)."""
         self._instantiated = False
         os.environ[STDERR_SWITCH] = "0"  # this host shows every logged message (echo and outcome)
         try:
@@ -348,6 +351,11 @@ def hold_stolen_reference(obj: object) -> None:
     ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
 
+def _slave_module_file(unzip_dir: Path) -> Path:
+    """Where a pythonfmu (pythonfmu3) FMU names its slave's module; FMUs of other tools have none."""
+    return unzip_dir / "resources" / "slavemodule.txt"
+
+
 def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
     """Work around a reference-count bug of pythonfmu 0.7.0's binary (in-process Python hosts).
 
@@ -361,7 +369,7 @@ def _compensate_pythonfmu_decref(unzip_dir: Path) -> None:
     balance it themselves (their entry module, see build.py); FMUs that are
     not pythonfmu's have no slavemodule.txt.
     """
-    marker = unzip_dir / "resources" / "slavemodule.txt"
+    marker = _slave_module_file(unzip_dir)
     if not marker.is_file():
         return
     module = sys.modules.get(marker.read_text(encoding="utf-8").strip())

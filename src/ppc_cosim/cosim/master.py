@@ -69,6 +69,21 @@ def _raw(dll: ctypes.CDLL, name: str) -> Callable[..., int]:
     return dll._FuncPtr((name, dll))
 
 
+def _loop_library(loaded: LoadedFMU) -> ctypes.CDLL:
+    """The FMU's library as the step loop calls it: for a pythonfmu binary the same library as a
+    ctypes.PyDLL, whose calls keep the GIL.
+
+    fmpy's CDLL releases the GIL around every call, and pythonfmu's C++ takes it straight back
+    (PyGILState_Ensure) to run the slave's Python code in this interpreter: keeping it saves that
+    round trip (0.15 us per call). It is safe for these calls: pythonfmu only takes the GIL
+    (re-entrant for the thread that holds it), the logger callback takes it the same way, and
+    PyDLL raises a Python error left set by the call instead of leaving it pending. Other binaries
+    keep fmpy's CDLL, so native FMUs still run without the GIL (threads of a sweep in parallel).
+    """
+    dll = loaded.fmu.dll
+    return ctypes.PyDLL(dll._name, handle=dll._handle) if loaded.runs_python else dll
+
+
 class _Slot:
     """One instance at run time: its FMU, value references, buffers and raw FMI 2.0 calls.
 
@@ -88,7 +103,7 @@ class _Slot:
         self.name = spec.name
         self.fmu_name = spec.fmu.name
         self.c = loaded.component
-        dll = loaded.fmu.dll
+        dll = _loop_library(loaded)
         self.n_in = len(spec.inputs)
         self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
         self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
