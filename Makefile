@@ -12,7 +12,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test check-wheel check-exit valgrind lint format fmus bench clean
+.PHONY: demo test check-wheel check-exit valgrind lint format fmus bench clean bytecode
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,13 +20,19 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-fmus: $(STAMP)
+# The editable install compiles nothing, and where PYTHONDONTWRITEBYTECODE is set Python never writes
+# __pycache__: every ppc-cosim process (and each sweep worker) compiled src/ again (~0.1 s of CPU).
+# compileall writes what is missing or stale; Python reads it whatever that variable says.
+bytecode: $(STAMP)
+	$(BIN)/python -m compileall -q src
+
+fmus: bytecode
 	$(BIN)/ppc-cosim build --out fmus
 
 demo: fmus
 	$(BIN)/ppc-cosim paper --out results/paper
 
-test: $(STAMP)
+test: bytecode
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
@@ -50,7 +56,7 @@ valgrind:
 check-exit: $(STAMP) valgrind
 	$(BIN)/python -m pytest -s -p no:cacheprovider tests/interop/c_host/check_exit.py
 
-bench: $(STAMP)
+bench: bytecode
 	$(BIN)/python benchmarks/run.py
 
 clean:
