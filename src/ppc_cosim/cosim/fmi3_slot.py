@@ -1,13 +1,14 @@
 """One FMI 3.0 instance in the master's step loop: the FMI 2.0 slot's attributes, FMI 3.0 calls.
 
-The master's loop calls the slot's bound ``set_fn``, ``step_fn`` and ``get_fn``
-(:meth:`ppc_cosim.cosim.master._Slot.bind`: ``set_real(c, vr, n, ptr)``, ``do_step(c, t, h, flag)``,
-``get_real(c, vr, n, ptr)`` with ctypes arguments) and checks ``status > 1``; here they are closures
-over fmi3SetFloat64, fmi3DoStep and fmi3GetFloat64. FMI 3.0 sets and gets whole arrays: the
-connected inputs are scattered into an image of every input array they touch (the elements not
-connected keep their start values), and the arrays read are gathered into the master's value
-vector; when the scalars are exactly whole arrays in order, the buffers are the arrays
-themselves. fmi3DoStep's terminateSimulation or earlyReturn (never allowed here) ends the run
+The master's loop calls the slot's bound ``set_fn(*set_args)``, ``step_fn(*step_args)`` and
+``get_fn(*get_args)`` (:meth:`ppc_cosim.cosim.master._Slot.bind`, ctypes arguments converted once)
+and checks ``status > 1``; here they are fmi3SetFloat64 and fmi3GetFloat64 themselves (raw, as the
+master's :func:`~ppc_cosim.cosim.master._loop_library` gives them) with their own arguments, or
+closures around them that scatter or gather, and a closure over fmi3DoStep. FMI 3.0 sets and
+gets whole arrays: the connected inputs are scattered into an image of every input array they touch
+(the elements not connected keep their start values), and the arrays read are gathered into the
+master's value vector; when the scalars are exactly whole arrays in order, the buffers are the
+arrays themselves. fmi3DoStep's terminateSimulation or earlyReturn (never allowed here) ends the run
 like an error status, with a message saying which. See docs/fmi3.md.
 """
 
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from .fmu_loader import FmuVariable, LoadedFMU
-from .master import _FailureError, _Slot
+from .master import _FailureError, _loop_library, _raw, _Slot
 from .scenario import RunPlan
 from .start_values import StartValueError
 
@@ -83,6 +84,12 @@ class _Transfer:
         self.whole = len(scalars) == total and bool(np.all(self.positions == np.arange(total)))
         self.load(images)
 
+    def call_args(self, component: ctypes.c_void_p, ptr: Any = None) -> tuple[Any, ...]:
+        """The ctypes arguments of fmi3SetFloat64 / fmi3GetFloat64 of these arrays, converted once:
+        (instance, value references, their count, the values (``ptr``, default the buffer), their count)."""
+        values = self.ptr if ptr is None else ptr
+        return (component, self.vr, ctypes.c_size_t(self.n_vr), values, ctypes.c_size_t(self.n_values))
+
     def load(self, images: dict[int, list[Any]]) -> None:
         """Copy the arrays' current values (``images``) into the buffer."""
         for vr in self.arrays:
@@ -116,52 +123,54 @@ class Fmi3Slot(_Slot):
         self.read_vr = self._reads.vr
         self.read_view = values[offset : offset + self.n_read]
         self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
-        dll = loaded.fmu.dll
-        self.set_real = self._setter(dll.fmi3SetFloat64)
-        self.get_real = self._getter(dll.fmi3GetFloat64)
-        self.do_step = self._stepper(dll.fmi3DoStep)
+        lib = _loop_library(loaded)  # raw calls, with the GIL kept for a pythonfmu3 binary (see there)
+        component = ctypes.c_void_p(self.c)
+        set_raw, set_args = _raw(lib, "fmi3SetFloat64"), self._inputs.call_args(component)
+        get_raw = _raw(lib, "fmi3GetFloat64")
+        get_args = self._reads.call_args(component, self.read_ptr if self._reads.whole else None)
         self.flag_detail = ""
-        self.gather = True  # the master's loop stages the inputs in in_view; set_real scatters them
-        self.bind(self.set_real, self.do_step, self.get_real, plan.experiment.step)
+        self.gather = True  # the master's loop stages the inputs in in_view (the arrays' buffer if whole)
+        set_call = set_raw if self._inputs.whole else self._scattering(set_raw, set_args)
+        get_call = get_raw if self._reads.whole else self._gathering(get_raw, get_args)
+        self.bind(set_call, self._stepper(_raw(lib, "fmi3DoStep")), get_call, plan.experiment.step)
+        self.set_args, self.get_args = set_args, get_args  # the FMI 3.0 calls' own, converted once
 
-    def _setter(self, fmi3_set_float64: Any) -> Callable[[int, Any, int, Any], int]:
-        """set_real(c, vr, n, ptr): the connected inputs' arrays with fmi3SetFloat64."""
+    def _scattering(self, set_raw: Callable[..., int], args: tuple[Any, ...]) -> Callable[..., int]:
+        """The set call when the inputs are not whole arrays in order: the staged inputs scattered into
+        their arrays' buffer, then fmi3SetFloat64(*args) of those arrays."""
         t = self._inputs
         staged, positions, full = self.in_view, t.positions, t.buffer
-        scatter = not t.whole
 
-        def set_real(c: int, _vr: Any, _n: int, _ptr: Any) -> int:
-            if scatter:
-                full[positions] = staged
-            return int(fmi3_set_float64(c, t.vr, t.n_vr, t.ptr, t.n_values))
+        def set_arrays(*_: Any) -> int:
+            full[positions] = staged
+            return set_raw(*args)
 
-        return set_real
+        return set_arrays
 
-    def _getter(self, fmi3_get_float64: Any) -> Callable[[int, Any, int, Any], int]:
-        """get_real(c, vr, n, ptr): the read arrays with fmi3GetFloat64, into the master's values."""
+    def _gathering(self, get_raw: Callable[..., int], args: tuple[Any, ...]) -> Callable[..., int]:
+        """The get call when the reads are not whole arrays in order: fmi3GetFloat64(*args) into the
+        arrays' buffer, then the read elements gathered into the master's values."""
         t = self._reads
         view, positions = self.read_view, t.positions
-        ptr = self.read_ptr if t.whole else t.ptr
-        gather = not t.whole
 
-        def get_real(c: int, _vr: Any, _n: int, _ptr: Any) -> int:
-            status = int(fmi3_get_float64(c, t.vr, t.n_vr, ptr, t.n_values))
-            if gather:
-                t.buffer.take(positions, out=view)
+        def get_arrays(*_: Any) -> int:
+            status = get_raw(*args)
+            t.buffer.take(positions, out=view)
             return status
 
-        return get_real
+        return get_arrays
 
-    def _stepper(self, fmi3_do_step: Any) -> Callable[[int, float, float, int], int]:
-        """do_step(c, t, h, no_set_state_before): fmi3DoStep; the status, plus _FLAGGED if the FMU
-        set terminateSimulation or earlyReturn (pythonfmu3 0.3.4 never writes earlyReturn or
-        eventHandlingNeeded, so they are False from here on until an FMU sets them)."""
+    def _stepper(self, do_step_raw: Callable[..., int]) -> Callable[..., int]:
+        """do_step(c, t, h, no_set_state_before) with the loop's ctypes arguments: fmi3DoStep; the
+        status, plus _FLAGGED if the FMU set terminateSimulation or earlyReturn (pythonfmu3 0.3.4 never
+        writes earlyReturn or eventHandlingNeeded, so they are False from here on until an FMU sets them)."""
         event, terminate, early = ctypes.c_bool(False), ctypes.c_bool(False), ctypes.c_bool(False)
         last = ctypes.c_double(0.0)
         refs = ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last)
+        flags = ctypes.c_bool(False), ctypes.c_bool(True)  # fmi3Boolean, one byte
 
-        def do_step(c: int, t: float, h: float, no_set_state_before: int) -> int:
-            status = int(fmi3_do_step(c, t, h, bool(no_set_state_before), *refs))
+        def do_step(c: Any, t: Any, h: Any, no_set_state_before: Any) -> int:
+            status: int = do_step_raw(c, t, h, flags[bool(no_set_state_before)], *refs)
             if status > 1 or not (terminate.value or early.value):
                 return status
             if terminate.value:
