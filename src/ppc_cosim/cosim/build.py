@@ -51,6 +51,7 @@ from ..models.robots import PAPER_URDF
 from .exit_hook import disable_exit_hook
 from .fmu_documentation import DOCUMENTATION, documentation_html, with_default_experiment
 from .fmu_entry import ENTRY_MARKER, ENTRY_TEMPLATE, EntryFacts, entry_text
+from .fmu_loader import GUID_RESOURCE
 from .portable import MANIFEST, VENDOR_FOLDER, Vendored, probe_imports, vendor
 from .robot_build import fmus_for_robot, in_users_terms, staged_output
 
@@ -104,9 +105,6 @@ class LibpythonWarning(UserWarning):
 
 DEFAULT_OUT = {"2.0": "fmus", "3.0": "fmus3"}
 """The default output folder of each FMI edition's FMUs."""
-
-GUID_RESOURCE = "guid.txt"
-"""The GUID of the build, kept in resources/ so a host can detect a mismatched modelDescription.xml."""
 
 
 def script_path(recipe: FmuRecipe) -> Path:

@@ -24,13 +24,14 @@ from xml.etree import ElementTree
 
 from ..errors import FMUFileError
 from ..fmi import STDERR_SWITCH
-from .build import ENTRY_MARKER, GUID_RESOURCE
+from .fmu_entry import ENTRY_MARKER
 from .fmu_logger import STATUS_LABELS, LogRecord, fmi2_callbacks, forget, pin_logger, status_label
 from .interrupts import STATE as _INTERRUPTS
 from .limits import MAX_FMU_BYTES, MAX_XML_BYTES, LimitError
 from .workdir import extraction_dir
 
 __all__ = [
+    "GUID_RESOURCE",
     "STATUS_LABELS",
     "FmuVariable",
     "FmuInfo",
@@ -42,6 +43,11 @@ __all__ = [
     "pin_logger",
     "status_label",
 ]
+
+
+GUID_RESOURCE = "guid.txt"
+"""The GUID of the build, kept in resources/ so a host can detect a mismatched modelDescription.xml
+(written by :mod:`.build`; here so that checking an FMU does not import the build)."""
 
 
 @dataclass(frozen=True)

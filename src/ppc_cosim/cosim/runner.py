@@ -402,6 +402,8 @@ def build_missing_fmus(
     "3.0", FMI 3.0 ones (:mod:`.build_fmi3`)."""
     import sys
 
+    if not missing_fmus(scenarios):  # the usual case: a run need not import the build
+        return []
     from ..models.robots import PAPER_URDF
     from .build import RECIPES, build_fmus
 
