@@ -150,6 +150,19 @@ def test_the_good_fmu_passes(manipulator):
     assert info.model_identifier == "Manipulator"
 
 
+def test_a_pythonfmu_fmu_is_known_to_run_python(manipulator):
+    """The package's FMU (a pythonfmu binary: its archive names the slave module) opens with
+    runs_python set, the loop's cue to keep the GIL in its calls."""
+    from ppc_cosim.cosim.fmu_loader import open_fmu
+
+    assert "resources/slavemodule.txt" in zipfile.ZipFile(manipulator).namelist()
+    loaded = open_fmu(manipulator, "plant")
+    try:
+        assert loaded.runs_python
+    finally:
+        loaded.close()
+
+
 def test_bad_fmus_through_the_command_line(manipulator, tmp_path):
     """`ppc-cosim run` on a scenario naming a bad FMU prints one error line, no traceback, exit 1."""
     for kind, (path, words) in bad_fmus(manipulator, tmp_path).items():

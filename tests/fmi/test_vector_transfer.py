@@ -86,3 +86,18 @@ def test_every_output_in_declared_order_reads_as_the_per_variable_getters(slave)
     name = "tau" if isinstance(slave, PPC_STSMC) else "q"
     setattr(slave, name, np.array([0.25, -0.5, 0.75]))
     assert slave.get_real(outputs) == Fmi2Slave.get_real(slave, outputs)
+
+
+def test_a_list_changed_in_place_after_a_call_reads_its_new_value_references(slave):
+    """The fast path remembers the last call's value references, not its list: the same list object
+    with other references (or another order) reads what pythonfmu's per-variable getters read."""
+    vrs = real_vrs(slave)
+    for name in ("tau", "q", "dq"):
+        if hasattr(slave, name):
+            getattr(slave, name)[:] = np.array([0.5, -1.5, 2.5])
+    query = vrs[:6]
+    assert slave.get_real(query) == Fmi2Slave.get_real(slave, vrs[:6])
+    query.reverse()
+    assert slave.get_real(query) == Fmi2Slave.get_real(slave, vrs[5::-1])
+    query[:] = vrs[-4:]
+    assert slave.get_real(query) == Fmi2Slave.get_real(slave, vrs[-4:])

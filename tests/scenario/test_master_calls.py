@@ -79,3 +79,13 @@ def test_a_failing_step_names_the_call_the_slot_gives_and_the_step():
     assert isinstance(failure, _FailureError)
     assert (raised.value.k, failure.call, failure.status, failure.t) == (0, "fmi2DoStep", 3, 99.0)
     assert a.loaded.worst == 3
+
+
+def test_a_recording_in_another_order_takes_the_recorded_indices():
+    """With columns recorded in another order than the values (not a plain copy), each row holds the
+    values at the recorded indices: b's output (twice a's) first, then a's."""
+    values, calls = np.zeros(2), []
+    a, b = _slot("a", values, [], 0, 1, calls), _slot("b", values, [0], 1, 1, calls)
+    record = np.zeros((3, 2))
+    _steps([[a], [b]], values, record, np.array([1, 0]), 1.0, H, 0, 2)
+    np.testing.assert_array_equal(record[1:], [[4.0, 2.0], [4.0, 2.0]])
