@@ -78,7 +78,7 @@ def _loop_library(loaded: LoadedFMU) -> ctypes.CDLL:
     round trip (0.15 us per call). It is safe for these calls: pythonfmu only takes the GIL
     (re-entrant for the thread that holds it), the logger callback takes it the same way, and
     PyDLL raises a Python error left set by the call instead of leaving it pending. Other binaries
-    keep fmpy's CDLL, so native FMUs still run without the GIL (threads of a sweep in parallel).
+    keep fmpy's CDLL: a native FMU's calls still let other Python threads run meanwhile.
     """
     dll = loaded.fmu.dll
     return ctypes.PyDLL(dll._name, handle=dll._handle) if loaded.runs_python else dll

@@ -148,7 +148,8 @@ class VectorSlave(SlaveCore, Fmi2Slave):
 
         pythonfmu passes a new list at every call, and a host's transfer repeats the same value
         references step after step: the last call's fetcher is tried first, at the cost of one
-        list comparison (hashing a tuple of them for the cache costs three times that).
+        list comparison (hashing a tuple of them for the cache costs three times that; only a
+        list is compared, since an array's == compares element by element).
         """
         if type(vrs) is list and vrs == self._get_vrs:
             return self._get_fetch(vrs)
