@@ -69,6 +69,21 @@ def _raw(dll: ctypes.CDLL, name: str) -> Callable[..., int]:
     return dll._FuncPtr((name, dll))
 
 
+def _loop_library(loaded: LoadedFMU) -> ctypes.CDLL:
+    """The FMU's library as the step loop calls it: for a pythonfmu binary the same library as a
+    ctypes.PyDLL, whose calls keep the GIL.
+
+    fmpy's CDLL releases the GIL around every call, and pythonfmu's C++ takes it straight back
+    (PyGILState_Ensure) to run the slave's Python code in this interpreter: keeping it saves that
+    round trip (0.15 us per call). It is safe for these calls: pythonfmu only takes the GIL
+    (re-entrant for the thread that holds it), the logger callback takes it the same way, and
+    PyDLL raises a Python error left set by the call instead of leaving it pending. Other binaries
+    keep fmpy's CDLL: a native FMU's calls still let other Python threads run meanwhile.
+    """
+    dll = loaded.fmu.dll
+    return ctypes.PyDLL(dll._name, handle=dll._handle) if loaded.runs_python else dll
+
+
 class _Slot:
     """One instance at run time: its FMU, value references, buffers and raw FMI 2.0 calls.
 
@@ -88,7 +103,7 @@ class _Slot:
         self.name = spec.name
         self.fmu_name = spec.fmu.name
         self.c = loaded.component
-        dll = loaded.fmu.dll
+        dll = _loop_library(loaded)
         self.n_in = len(spec.inputs)
         self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
         self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
@@ -328,6 +343,7 @@ def _steps(
     Gauss-Seidel: one group per instance, in the scenario's order; Jacobi: one group of every
     instance (all see the outputs of t_k)."""
     take = values.take  # the ndarray method: np.take adds a Python wrapper per call
+    every = len(rec_idx) == len(values) and bool((rec_idx == np.arange(len(values))).all())
     k = k0
     try:
         for row, k in enumerate(range(k0, k1), start=1):
@@ -350,6 +366,9 @@ def _steps(
                         status = s.get_fn(*s.get_args)
                         if status > 1:
                             s.check(s.GET_CALL, status, t + h)
-            take(rec_idx, out=record[row])
+            if every:  # every value, in order: a plain copy is half the time of take
+                record[row] = values
+            else:
+                take(rec_idx, out=record[row])
     except _FailureError as failure:
         raise _StepError(k, failure) from None
