@@ -69,8 +69,9 @@ def inprocess_paper_run(
 
     The law samples q(t) and the reference at t, the plant integrates over [t, t + h], the
     reference moves to t + h (looked up on the grid, as the Reference FMU does). With ``parts``
-    (shape (steps, 4)), times the controller, the plant (step, measure, ee), the reference and the
-    recording of each step, ns. ``start``: the run's start values of its controller (e.g. phi_max).
+    (shape (steps, 4)), times the controller (law.step, as the FMU calls it), the plant (step,
+    measure, ee), the reference and the recording of each step, ns. ``start``: the run's start
+    values of its controller (e.g. phi_max).
     """
     started = time.perf_counter()
     plant, reference, law = _paper_models(controller, integrator, substeps, start)
@@ -87,8 +88,7 @@ def inprocess_paper_run(
     for k in range(steps):
         t = k * h
         t0 = clock() if parts is not None else 0
-        out = law.compute(t, q, dq, ref_q, ref_dq, ref_ddq)
-        law.advance(h)
+        out = law.step(t, h, np.array((q, dq, ref_q, ref_dq, ref_ddq)))  # compute at t, advance over h
         t1 = clock() if parts is not None else 0
         plant.step(t, h, out.tau)
         q, dq = plant.measure()
@@ -120,8 +120,7 @@ def inprocess_joint_run(urdf: Path, stop: float, h: float) -> InprocessRun:
     loop_start = time.perf_counter()
     for k in range(steps):
         t = k * h
-        out = law.compute(t, q, dq, q_ref, zero, zero)
-        law.advance(h)
+        out = law.step(t, h, np.array((q, dq, q_ref, zero, zero)))
         plant.step(t, h, out.tau)
         q, dq = plant.measure()
         ee = plant.ee_position()

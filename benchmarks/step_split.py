@@ -23,7 +23,7 @@ ORDER = ("controller", "plant", "reference")
 INPROCESS_PARTS = ("controller", "plant", "reference", "record")
 """The columns of the in-process loop's ``parts`` array."""
 INPROCESS_LABELS = {
-    "controller": "law compute + advance",
+    "controller": "law.step: compute + advance",
     "plant": "plant step + measure + ee",
     "reference": "reference grid lookup",
 }
