@@ -28,6 +28,7 @@ from __future__ import annotations
 import ctypes
 import time as _time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -328,6 +329,27 @@ class _StepError(Exception):
         super().__init__(k)
 
 
+_Call = tuple[Callable[..., int], tuple[Any, ...], tuple[np.ndarray, np.ndarray] | None, _Slot, str, bool]
+"""One FMI call of a communication step: (function, arguments, (sources, buffer) to gather the inputs
+into first or None, its slot, its name, whether a failure is at t + h (a get) rather than t)."""
+
+
+def schedule(groups: list[list[_Slot]]) -> list[_Call]:
+    """The FMI calls of one communication step, in order: group by group, every instance of the group
+    takes its inputs as they stand (fmi2SetReal), then all of them step, then all publish (fmi2GetReal).
+    Gauss-Seidel: one group per instance, in the scenario's order; Jacobi: one group of every instance
+    (all see the outputs of t_k). Instances without inputs (outputs) make no set (get) call."""
+    calls: list[_Call] = []
+    for group in groups:
+        for s in group:
+            if s.n_in:
+                gather = (s.src, s.in_view) if s.gather else None
+                calls.append((s.set_fn, s.set_args, gather, s, s.SET_CALL, False))
+        calls.extend((s.step_fn, s.step_args, None, s, s.STEP_CALL, False) for s in group)
+        calls.extend((s.get_fn, s.get_args, None, s, s.GET_CALL, True) for s in group if s.n_read)
+    return calls
+
+
 def _steps(
     groups: list[list[_Slot]],
     values: np.ndarray,
@@ -338,34 +360,24 @@ def _steps(
     k0: int,
     k1: int,
 ) -> None:
-    """Steps k0..k1-1: group by group, every instance of the group takes its inputs as they stand,
-    then all of them step, then all publish; the values of t_(k + 1) go to ``record[k - k0 + 1]``.
-    Gauss-Seidel: one group per instance, in the scenario's order; Jacobi: one group of every
-    instance (all see the outputs of t_k)."""
+    """Steps k0..k1-1, each the calls of :func:`schedule` at t = t0 + k h; the values of t_(k + 1) go
+    to ``record[k - k0 + 1]``."""
     take = values.take  # the ndarray method: np.take adds a Python wrapper per call
     every = len(rec_idx) == len(values) and bool((rec_idx == np.arange(len(values))).all())
+    calls = schedule(groups)
+    clocks = [s.step_time for group in groups for s in group]
     k = k0
     try:
         for row, k in enumerate(range(k0, k1), start=1):
             t = t0 + k * h
-            for group in groups:
-                for s in group:
-                    if s.n_in:
-                        if s.gather:
-                            take(s.src, out=s.in_view)
-                        status = s.set_fn(*s.set_args)
-                        if status > 1:
-                            s.check(s.SET_CALL, status, t)
-                for s in group:
-                    s.step_time.value = t
-                    status = s.step_fn(*s.step_args)
-                    if status > 1:
-                        s.check(s.STEP_CALL, status, t)
-                for s in group:
-                    if s.n_read:
-                        status = s.get_fn(*s.get_args)
-                        if status > 1:
-                            s.check(s.GET_CALL, status, t + h)
+            for clock in clocks:
+                clock.value = t
+            for fn, args, gather, slot, name, after in calls:
+                if gather is not None:
+                    take(gather[0], out=gather[1])
+                status = fn(*args)
+                if status > 1:
+                    slot.check(name, status, t + h if after else t)
             if every:  # every value, in order: a plain copy is half the time of take
                 record[row] = values
             else:
