@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, PpcCosimError
 from ..models.params import field_default
 from ..models.robot import RobotModel
 from .slave import ROBOT_RESOURCE, VectorSlave
@@ -108,6 +108,12 @@ class ModelCore(SlaveCore):
         """Register every field of ``parameters_class`` at its default; {name: parameter_kind}."""
         kinds: dict[str, str] = {}
         for item in fields(self.parameters_class):
+            if hasattr(self, item.name):  # a method, a variable or pythonfmu's own: setattr would replace it
+                raise PpcCosimError(
+                    f"{self.parameters_class.__name__}.{item.name}: the name is already used by the slave"
+                    f" {type(self).__name__} ({type(getattr(self, item.name)).__name__}); expected a"
+                    " parameter name of its own"
+                )
             kind = kinds[item.name] = parameter_kind(item)
             setattr(self, item.name, parameter_start(item, self.n))
             unit, doc = item.metadata["unit"], item.metadata["doc"]
