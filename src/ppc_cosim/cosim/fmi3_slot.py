@@ -98,31 +98,22 @@ class _Transfer:
 
 class Fmi3Slot(_Slot):
     """One FMI 3.0 instance at run time, with the attributes and methods of the master's FMI 2.0 slot
-    (whose ``__init__`` it does not call: every attribute is its own)."""
+    (whose ``__init__`` it does not call: the shared attributes come from its ``take_instance``, the
+    value references, buffers and calls are the FMI 3.0 ones)."""
 
     SET_CALL, STEP_CALL, GET_CALL = "fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"
 
     def __init__(
         self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
     ) -> None:
-        spec = plan.instances[plan_index]
-        self.loaded = loaded
-        self.name = spec.name
-        self.fmu_name = spec.fmu.name
-        self.c = loaded.component
+        spec = self.take_instance(loaded, plan_index, plan, values, offset)
         self.images = array_images(loaded.info.variables)
-        self.mark = 0
-        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
-        self.n_in = len(spec.inputs)
         self._inputs = _Transfer(spec.inputs, self.images)
         self.in_vr = self._inputs.vr
         self.in_view = self._inputs.buffer[: self.n_in] if self._inputs.whole else np.zeros(self.n_in)
         self.in_ptr = self.in_view.ctypes.data_as(_C_DOUBLE_P)
-        self.n_read = len(spec.reads)
         self._reads = _Transfer(spec.reads, self.images)
         self.read_vr = self._reads.vr
-        self.read_view = values[offset : offset + self.n_read]
-        self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
         lib = _loop_library(loaded)  # raw calls, with the GIL kept for a pythonfmu3 binary (see there)
         component = ctypes.c_void_p(self.c)
         set_raw, set_args = _raw(lib, "fmi3SetFloat64"), self._inputs.call_args(component)

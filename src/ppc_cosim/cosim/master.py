@@ -36,7 +36,7 @@ from .fmu_loader import LoadedFMU, open_fmu, status_label
 from .interrupts import run_signals
 from .outcome import Failure, Outcome, ProgressFn, Recorder, run_outcome, start_value_origin
 from .recording import RowKeeper
-from .scenario import RunPlan
+from .scenario import InstancePlan, RunPlan
 from .start_values import StartValueError, fmpy_setters, set_start_values
 
 __all__ = ["CHUNK", "Outcome", "Recorder", "ProgressFn", "simulate"]
@@ -99,15 +99,9 @@ class _Slot:
     def __init__(
         self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
     ) -> None:
-        spec = plan.instances[plan_index]
-        self.loaded = loaded
-        self.name = spec.name
-        self.fmu_name = spec.fmu.name
-        self.c = loaded.component
+        spec = self.take_instance(loaded, plan_index, plan, values, offset)
         dll = _loop_library(loaded)
-        self.n_in = len(spec.inputs)
         self.in_vr = (ctypes.c_uint * max(self.n_in, 1))(*(v.vr for v in spec.inputs))
-        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
         first = int(self.src[0]) if self.n_in else 0
         self.gather = not np.array_equal(self.src, np.arange(first, first + self.n_in))
         # consecutive sources are read in place from the master's values; others gathered into in_buf
@@ -115,14 +109,28 @@ class _Slot:
         self.in_view = self.in_buf[: self.n_in]
         in_data = self.in_buf if self.gather else values[first:]
         self.in_ptr = in_data.ctypes.data_as(_C_DOUBLE_P)
-        self.n_read = len(spec.reads)
         self.read_vr = (ctypes.c_uint * max(self.n_read, 1))(*(v.vr for v in spec.reads))
-        self.read_view = values[offset : offset + self.n_read]
-        self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
-        self.mark = 0
         self.bind(
             _raw(dll, "fmi2SetReal"), _raw(dll, "fmi2DoStep"), _raw(dll, "fmi2GetReal"), plan.experiment.step
         )
+
+    def take_instance(
+        self, loaded: LoadedFMU, plan_index: int, plan: RunPlan, values: np.ndarray, offset: int
+    ) -> InstancePlan:
+        """The attributes every slot has (FMU, names, sources, counts, its part of the master's values
+        ``read_view`` at ``offset``); the instance's plan."""
+        spec = plan.instances[plan_index]
+        self.loaded = loaded
+        self.name = spec.name
+        self.fmu_name = spec.fmu.name
+        self.c = loaded.component
+        self.src = np.asarray(plan.sources[plan_index], dtype=np.intp)
+        self.n_in = len(spec.inputs)
+        self.n_read = len(spec.reads)
+        self.read_view = values[offset : offset + self.n_read]
+        self.read_ptr = self.read_view.ctypes.data_as(_C_DOUBLE_P)
+        self.mark = 0
+        return spec
 
     def bind(
         self, set_fn: Callable[..., int], step_fn: Callable[..., int], get_fn: Callable[..., int], h: float
