@@ -59,6 +59,18 @@ def test_figures_for_the_failing_signal_and_on_request_for_every_signal(cli, tmp
     assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in drawn)
 
 
+def test_figures_in_the_formats_asked_and_a_bad_resolution_refused(cli, tmp_path):
+    """--figure-format pdf,svg writes plant.y.pdf and plant.y.svg (no PNG); --dpi 5 is one line, exit 1."""
+    ref, other = _pair(tmp_path)
+    cli("compare", ref, other, "--figure", tmp_path / "vector", "--figure-format", "pdf,svg")
+    drawn = sorted((tmp_path / "vector").iterdir())
+    assert [p.name for p in drawn] == ["plant.y.pdf", "plant.y.svg"]
+    assert drawn[0].read_bytes()[:5] == b"%PDF-" and b"<svg" in drawn[1].read_bytes()[:1000]
+    outcome = cli("compare", ref, other, "--figure", tmp_path / "bad", "--dpi", "5")
+    assert outcome.code == 1 and "--dpi 5: expected dots per inch from 10 to 2400" in outcome.err
+    assert not (tmp_path / "bad").exists()
+
+
 def test_three_files_are_each_compared_with_the_first(cli, tmp_path):
     """a b c: b and c against a; exit 1 because b differs, c (a copy of a) agrees."""
     ref, other = _pair(tmp_path)

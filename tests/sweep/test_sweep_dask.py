@@ -248,6 +248,22 @@ def test_replot_redraws_the_figures_from_sweep_csv(grid_sweep):
     assert "**SMC**: rms_ee (m)" in stdout.getvalue()
 
 
+def test_replot_writes_the_figure_formats_asked(grid_sweep):
+    """--replot --figure-format svg,pdf draws the three figures as SVG and PDF, and no PNG."""
+    from ppc_cosim.cli import main
+
+    scenario, _, folder, _ = grid_sweep
+    figures = folder / "out" / "figures"
+    for drawn in figures.iterdir():
+        drawn.unlink()
+    out = str(folder / "out")
+    argv = ["sweep", str(scenario.path), "--out", out, "--replot", "--figure-format", "svg,pdf"]
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(argv) == 0
+    suffixes = sorted(p.suffix for p in figures.iterdir())
+    assert suffixes == [".pdf"] * 3 + [".svg"] * 3
+
+
 def _ppc_cosim_files() -> tuple[str, str]:
     """On a worker: the files ppc_cosim and ppc_cosim.cosim.sweep are imported from."""
     import ppc_cosim.cosim.sweep

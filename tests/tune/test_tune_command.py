@@ -11,7 +11,8 @@ from ppc_cosim.cosim.tune.figures import pareto_front
 
 
 def test_the_command_writes_the_table_the_files_and_the_figures(short_fair, tmp_path, tune_client, capsys):
-    """Exit 0; the summary names both controllers; trials.csv, best.toml, pareto.png and history.png exist."""
+    """Exit 0; the summary names both controllers; trials.csv, best.toml, pareto.png and history.png exist;
+    resumed with --figure-format pdf the figures are PDFs."""
     out = tmp_path / "out"
     address = tune_client.scheduler.address
     argv = ["tune", str(short_fair(trials=2)), "--out", str(out), "--scheduler", address, "--seed", "3"]
@@ -23,8 +24,10 @@ def test_the_command_writes_the_table_the_files_and_the_figures(short_fair, tmp_
     assert (out / "best.toml").is_file() and (out / "study.journal").is_file()
     for name in ("pareto.png", "history.png"):
         assert (out / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert main([*argv, "--resume", "--trials", "3"]) == 0
+    assert main([*argv, "--resume", "--trials", "3", "--figure-format", "pdf"]) == 0
     assert "2 trial(s)" in capsys.readouterr().out  # one more per controller, nothing repeated
+    for name in ("pareto.pdf", "history.pdf"):
+        assert (out / "figures" / name).read_bytes()[:5] == b"%PDF-"
 
 
 def test_the_pareto_front_is_the_set_of_undominated_points():

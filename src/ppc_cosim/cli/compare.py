@@ -57,6 +57,8 @@ _REPEATABLE = (
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ._options import add_figure_options
+
     parser.add_argument(
         "paths",
         nargs="+",
@@ -86,6 +88,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     signals.add_argument(
         "--failing-only", action="store_true", help="list only the signals outside tolerance"
     )
+    add_figure_options(parser)  # how --figure's drawings are written
 
 
 def load_dir(folder: Path) -> list[dict]:
@@ -169,13 +172,14 @@ def _compare(
 def _report(comparisons: list[FileComparison], args: argparse.Namespace) -> int:
     from ..cosim.compare import format_comparison, write_table
     from ..cosim.compare.figures import draw_figures
+    from ._options import figure_options
 
     for comparison in comparisons:
         print(format_comparison(comparison, only_failing=args.failing_only))
     if args.csv:
         print(f"per-signal table: {write_table(args.csv, comparisons)}")
     if args.figure:
-        drawn = draw_figures(args.figure, comparisons, every_signal=args.figure_all)
+        drawn = draw_figures(args.figure, comparisons, args.figure_all, figure_options(args))
         print(f"figures: {len(drawn)} in {args.figure}")
     agreeing = sum(c.ok for c in comparisons)
     if len(comparisons) > 1:
@@ -231,7 +235,9 @@ def _run_folders(args: argparse.Namespace, folders: list[Path]) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import PpcCosimError
+    from ._options import figure_options
 
+    figure_options(args)  # a bad --figure-format or --dpi is refused before anything is read
     paths = [Path(p) for p in args.paths]
     folders = [p.is_dir() for p in paths]
     if all(folders):

@@ -77,13 +77,17 @@ def add_cluster_options(parser: argparse.ArgumentParser, task: str = "task") -> 
 
 
 def cluster_settings(args: argparse.Namespace) -> dict[str, Any]:
-    """The keyword arguments of the cluster options and --engine, --no-figures for run_sweep/run_tune."""
+    """The keyword arguments of the cluster options, --engine, --no-figures and the figure options
+    (--figure-format, --dpi) for run_sweep/run_tune."""
+    from ._options import figure_options
+
     return {
         "scheduler": args.scheduler,
         "workers": args.workers,
         "engine": args.engine,
         "retries": args.retries,
         "figures": not args.no_figures,
+        "figure_options": figure_options(args),
     }
 
 

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from ..cosim.plotting import FigureOptions
     from ..cosim.scenario import Scenario
 
 NAME = "sweep"
@@ -28,7 +29,7 @@ HELP = "run a scenario's [sweep] table (grid or Monte Carlo over start values) o
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ._options import add_deprecated_alias, add_start_options
+    from ._options import add_deprecated_alias, add_figure_options, add_start_options
     from .run import add_cluster_options, add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [sweep] table")
@@ -38,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--run-csvs", action="store_true", help="also write every run's CSV into OUT/runs")
     add_deprecated_alias(parser, "--csv", "--run-csvs", dest="run_csvs", flag=True)
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    add_figure_options(parser)
     parser.add_argument(
         "--replot",
         action="store_true",
@@ -50,10 +52,11 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.runner import build_missing_fmus
     from ..cosim.scenario import load_scenario, plan_sweep
     from ..cosim.sweep import format_sweep_tables, run_sweep
-    from ._options import start_settings
+    from ._options import figure_options, start_settings
     from .run import cluster_settings, cluster_summary
 
     _check_options(args)
+    options = figure_options(args)  # a bad --figure-format or --dpi is refused before anything runs
     scenario = load_scenario(args.scenario).with_options(
         algorithm=args.master, stop=args.stop, fmu_dir=args.fmus, **start_settings(args)
     )
@@ -61,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         plan_sweep(scenario)  # raises the one-line "no [sweep] table" error
     out = Path(args.out) if args.out else Path("results") / scenario.name
     if args.replot:
-        return _replot(scenario, out)
+        return _replot(scenario, out, options)
     engine_named(args.engine)  # an unknown engine is refused before anything is built or started
     build_missing_fmus([scenario])
     result = run_sweep(scenario, out, keep_csv=args.run_csvs, **cluster_settings(args))
@@ -117,8 +120,8 @@ def _address_problem(address: str) -> str:
     return ""
 
 
-def _replot(scenario: Scenario, out: Path) -> int:
-    """Figures and tables from an existing OUT/sweep.csv."""
+def _replot(scenario: Scenario, out: Path, options: FigureOptions) -> int:
+    """Figures (in the formats of ``options``) and tables from an existing OUT/sweep.csv."""
     from ..cosim.sweep import format_sweep_tables, make_sweep_figures, read_sweep_csv, sweep_columns
     from ..errors import PpcCosimError, ScenarioError
 
@@ -133,7 +136,7 @@ def _replot(scenario: Scenario, out: Path) -> int:
             f"{out / 'sweep.csv'}: its columns are not those of {scenario.path}'s [sweep]; "
             f"expected {', '.join(expected[: 2 + len(spec.labels)])}, ..."
         )
-    figures = make_sweep_figures(rows, spec, out / "figures", scenario.experiment.stop)
+    figures = make_sweep_figures(rows, spec, out / "figures", scenario.experiment.stop, options)
     print(format_sweep_tables(rows, spec))
     print()
     print(f"{scenario.name}: {len(figures)} figures from {out / 'sweep.csv'} in {out / 'figures'}")

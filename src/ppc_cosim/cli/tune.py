@@ -23,6 +23,7 @@ HELP = "tune every controller's gains with the same budget and limits (the scena
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from ._options import add_figure_options
     from .run import add_cluster_options, add_scenario_options
 
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file with a [tune] table")
@@ -34,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="continue the study in OUT (its study.journal)")
     add_cluster_options(parser, task="trial")
     parser.add_argument("--no-figures", action="store_true", help="do not draw the figures")
+    add_figure_options(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,8 +46,10 @@ def run(args: argparse.Namespace) -> int:
     from ..cosim.scenario import load_scenario
     from ..cosim.tune import format_tune_summary, read_tune, run_tune
     from ..errors import PpcCosimError
+    from ._options import figure_options
     from .run import cluster_settings, cluster_summary
 
+    figure_options(args)  # a bad --figure-format or --dpi is refused before anything runs
     if args.retries < 0:
         raise PpcCosimError(f"--retries {args.retries}: expected an integer >= 0")
     if args.trials is not None and args.trials < 1:

@@ -1,4 +1,5 @@
-"""``--figure DIR``: per signal, the two curves over the tolerance band, and their difference.
+"""``--figure DIR``: per signal, the two curves over the tolerance band, and their difference (in the
+formats of ``--figure-format`` and ``--dpi``, PNG unless told otherwise).
 
 Top panel: the reference a(t), the compared signal as its file has it, and the band
 [lower, upper] shaded. Bottom panel: b - a on the reference's times with the band
@@ -11,18 +12,29 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 from .comparison import FileComparison, SignalComparison
 
-__all__ = ["figure_name", "draw_figures"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..plotting import FigureOptions
+
+__all__ = ["figure_name", "figure_stem", "draw_figures"]
+
+
+def figure_stem(signal: str) -> str:
+    """A file name for ``signal`` without its extension: ``plant.q[1]`` -> ``plant.q_1``."""
+    return re.sub(r"[^\w.-]+", "_", signal).strip("_")
 
 
 def figure_name(signal: str) -> str:
-    """A file name for ``signal``: ``plant.q[1]`` -> ``plant.q_1.png``."""
-    return re.sub(r"[^\w.-]+", "_", signal).strip("_") + ".png"
+    """The PNG file name for ``signal``: ``plant.q[1]`` -> ``plant.q_1.png``."""
+    return figure_stem(signal) + ".png"
 
 
-def _draw(plt: ModuleType, comparison: FileComparison, signal: SignalComparison, path: Path) -> None:
+def _draw(plt: ModuleType, comparison: FileComparison, signal: SignalComparison) -> Figure:
     trace = signal.trace
     assert trace is not None
     ref, other = comparison.reference.path.name, comparison.other.path.name
@@ -51,18 +63,21 @@ def _draw(plt: ModuleType, comparison: FileComparison, signal: SignalComparison,
     tube = f", tube +-{signal.tube:g} s" if signal.tube else ""
     verdict = "within tolerance" if signal.ok else f"outside the tolerance from t = {signal.first_out:g} s"
     fig.suptitle(f"{signal.name}: {verdict} (atol {signal.atol:g}, rtol {signal.rtol:g}{tube})", fontsize=10)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def draw_figures(
-    out_dir: str | Path, comparisons: Sequence[FileComparison], every_signal: bool = False
+    out_dir: str | Path,
+    comparisons: Sequence[FileComparison],
+    every_signal: bool = False,
+    options: FigureOptions | None = None,
 ) -> list[Path]:
-    """Draw the failing signals (every signal with ``every_signal``) into ``out_dir``; return the files.
+    """Draw the failing signals (every signal with ``every_signal``) into ``out_dir`` in the formats of
+    ``options``; return the files.
 
     With several compared files, each file's figures go to ``out_dir/<compared file's stem>/``.
     """
-    from ..plotting import pyplot
+    from ..plotting import pyplot, save_figure
 
     plt = pyplot()
     out_dir = Path(out_dir)
@@ -73,7 +88,5 @@ def draw_figures(
         if chosen:
             folder.mkdir(parents=True, exist_ok=True)
         for signal in chosen:
-            path = folder / figure_name(signal.name)
-            _draw(plt, comparison, signal, path)
-            written.append(path)
+            written += save_figure(_draw(plt, comparison, signal), folder, figure_stem(signal.name), options)
     return written

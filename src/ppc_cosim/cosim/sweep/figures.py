@@ -1,4 +1,5 @@
-"""Figures and tables of a sweep (matplotlib, Agg backend, PNG), from the rows of sweep.csv.
+"""Figures and tables of a sweep (matplotlib, Agg backend), from the rows of sweep.csv; each figure
+in the formats of :class:`~ppc_cosim.cosim.plotting.FigureOptions` (PNG unless told otherwise).
 
 * ``rms_vs_LABEL.png``: the end-effector RMS error (rms_ee, paper eq. 34 over
   the window, log scale) against each swept parameter, one panel per run
@@ -22,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..plotting import figure_folder, pyplot
+from ..plotting import FigureOptions, figure_folder, pyplot, save_figure
 from ..scenario import SweepSpec
 
 if TYPE_CHECKING:
@@ -97,25 +98,24 @@ def _finite(value: object) -> bool:
 
 
 def make_sweep_figures(
-    rows: Sequence[dict], spec: SweepSpec, out_dir: str | Path, stop: float | None = None
+    rows: Sequence[dict],
+    spec: SweepSpec,
+    out_dir: str | Path,
+    stop: float | None = None,
+    options: FigureOptions | None = None,
 ) -> list[Path]:
-    """Draw rms_vs_LABEL.png for every swept parameter and envelope_map.png; return the files."""
+    """Draw rms_vs_LABEL for every swept parameter and envelope_map, in the formats of ``options``;
+    return the files."""
     plt = pyplot()
     out_dir = figure_folder(out_dir)
     written: list[Path] = []
     if not rows:
         return written
     for label in spec.labels:
-        fig = _rms_figure(plt, rows, spec, label)
-        path = out_dir / f"rms_vs_{safe_name(label)}.png"
-        fig.savefig(path, dpi=100)
-        plt.close(fig)
-        written.append(path)
-    fig = _envelope_figure(plt, rows, spec, stop)
-    path = out_dir / "envelope_map.png"
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    written.append(path)
+        written += save_figure(
+            _rms_figure(plt, rows, spec, label), out_dir, f"rms_vs_{safe_name(label)}", options
+        )
+    written += save_figure(_envelope_figure(plt, rows, spec, stop), out_dir, "envelope_map", options)
     return written
 
 

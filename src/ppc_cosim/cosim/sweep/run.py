@@ -16,6 +16,7 @@ from ..engines import engine_named
 from ..interrupts import command_signals
 from ..limits import MAX_SWEEP_RUNS
 from ..output_dir import locked_output, remove_stale_parts
+from ..plotting import FigureOptions
 from ..progress import SweepProgress
 from ..results import CsvRecorder
 from ..runner import check_limits
@@ -54,6 +55,7 @@ def run_sweep(
     engine: str = "fmpy",
     retries: int = DEFAULT_RETRIES,
     figures: bool = True,
+    figure_options: FigureOptions | None = None,
     show_progress: bool = True,
     stream: TextIO | None = None,
 ) -> SweepResult:
@@ -90,7 +92,9 @@ def run_sweep(
         if figures:
             from .figures import make_sweep_figures
 
-            drawn = make_sweep_figures(rows, spec, out_dir / "figures", scenario.experiment.stop)
+            drawn = make_sweep_figures(
+                rows, spec, out_dir / "figures", scenario.experiment.stop, figure_options
+            )
     return SweepResult(rows, path, drawn, spec, count)
 
 

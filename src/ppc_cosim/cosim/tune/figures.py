@@ -1,4 +1,5 @@
-"""Figures of a tuning (matplotlib, Agg backend, PNG), from the rows of trials.csv.
+"""Figures of a tuning (matplotlib, Agg backend), from the rows of trials.csv; each figure in the
+formats of :class:`~ppc_cosim.cosim.plotting.FigureOptions` (PNG unless told otherwise).
 
 * ``pareto.png``: per controller, every completed trial's tracking error (the
   first objective, log scale) against the chattering and against the control
@@ -16,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..plotting import FigureOptions, pyplot, save_figure
 from .spec import TuneSpec
 
 __all__ = ["make_tune_figures", "pareto_front"]
@@ -25,15 +27,6 @@ AXES = (
     ("chattering", "chattering: total variation of tau (N m/s)"),
     ("control_energy", "control energy (N² m² s)"),
 )
-
-
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _value(row: Row, name: str) -> float:
@@ -62,20 +55,18 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[tuple[float, flo
     return front
 
 
-def make_tune_figures(rows: Sequence[Row], spec: TuneSpec, out_dir: Path) -> list[Path]:
-    """Draw pareto.png and history.png into ``out_dir``; return the files."""
-    plt = _pyplot()
+def make_tune_figures(
+    rows: Sequence[Row], spec: TuneSpec, out_dir: Path, options: FigureOptions | None = None
+) -> list[Path]:
+    """Draw pareto and history into ``out_dir`` in the formats of ``options``; return the files."""
+    plt = pyplot()
     out_dir.mkdir(parents=True, exist_ok=True)
     done = [r for r in rows if r["status"] != "pending"]
     if not done:
         return []
-    written = []
-    for name, draw in (("pareto.png", _pareto_figure), ("history.png", _history_figure)):
-        fig = draw(plt, done, spec.objectives[0])
-        path = out_dir / name
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+    written: list[Path] = []
+    for stem, draw in (("pareto", _pareto_figure), ("history", _history_figure)):
+        written += save_figure(draw(plt, done, spec.objectives[0]), out_dir, stem, options)
     return written
 
 

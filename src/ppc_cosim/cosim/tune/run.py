@@ -20,6 +20,7 @@ from typing import Any, TextIO
 
 from ...errors import PpcCosimError
 from ..engines import engine_named
+from ..plotting import FigureOptions
 from ..progress import SweepProgress
 from ..scenario import Scenario
 from ..sweep import DEFAULT_RETRIES, check_workers, dask_client, run_sweep_task
@@ -64,6 +65,7 @@ def run_tune(
     engine: str = "fmpy",
     retries: int = DEFAULT_RETRIES,
     figures: bool = True,
+    figure_options: FigureOptions | None = None,
     show_progress: bool = True,
     stream: TextIO | None = None,
     on_trial: Callable[[TrialRecord], None] | None = None,
@@ -108,7 +110,7 @@ def run_tune(
     if figures:
         from .figures import make_tune_figures
 
-        drawn = make_tune_figures(rows, spec, out_dir / "figures")
+        drawn = make_tune_figures(rows, spec, out_dir / "figures", figure_options)
     return TuneResult(
         rows,
         best,
