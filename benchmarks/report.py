@@ -132,7 +132,8 @@ def write_markdown(
         "",
         f"`make bench` (`.venv/bin/python benchmarks/run.py{' --quick' if quick else ''}`), "
         f"{time.strftime('%Y-%m-%d %H:%M')}, {repeats} repeats, medians; {elapsed / 60:.1f} min. "
-        f"Raw values: `benchmarks/results/{csv_path.name}`.",
+        f"Raw values: `benchmarks/results/{csv_path.name}` on the machine that ran it (the folder is not"
+        " committed: every `make bench` writes a new file there).",
         "",
         HISTORY_LINE,
         "",
