@@ -70,13 +70,14 @@ def finite(field: str, value: object) -> float:
     return number
 
 
-def all_finite(array: np.ndarray) -> bool:
-    """True if no element of ``array`` is NaN or infinite.
+def all_finite(values: Sequence[float]) -> bool:
+    """True if no float of ``values`` is NaN or infinite.
 
-    For the short vectors of one step (a few joints), one Python pass over
-    ``tolist()`` costs about a fifth of ``np.isfinite(array).all()``.
+    A NaN or an infinity makes the sum non-finite, and a non-finite sum of finite floats (an
+    overflow) is told apart element by element; for the few values of one step this costs a
+    fraction of ``np.isfinite(array).all()``.
     """
-    return all(map(math.isfinite, array.ravel().tolist()))
+    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
 
 
 def positive(field: str, value: object) -> float:

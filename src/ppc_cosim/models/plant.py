@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import NonFiniteError, ParameterError
-from .params import finite, parameter, positive, positive_int, vector
+from .params import all_finite, finite, parameter, positive, positive_int, vector
 from .robot import RobotModel
 
 __all__ = [
@@ -223,7 +223,7 @@ class ManipulatorPlant:
         if tau.shape != self.q.shape:
             raise ParameterError("tau", tau.tolist(), f"{self.n} numbers (one per joint)")
         torque = tau.tolist()
-        if not all(map(math.isfinite, torque)):
+        if not all_finite(torque):
             bad = ", ".join(f"tau[{i + 1}]" for i in np.flatnonzero(~np.isfinite(tau)))
             raise NonFiniteError(f"input {bad}", t, torque)
         q, dq = self.q.tolist(), self.dq.tolist()
@@ -236,7 +236,7 @@ class ManipulatorPlant:
                 q, dq = _plus_scaled(q, dt, dq), _plus_scaled(dq, dt, ddq)
             else:
                 q, dq = self._rk4_piecewise(ts, dt, q, dq, torque)
-        if not (_within(dq, self._p.max_speed) and all(map(math.isfinite, q))):
+        if not (_within(dq, self._p.max_speed) and all_finite(q)):
             raise NonFiniteError(
                 "plant state diverged (non-finite, or |dq| above max_joint_speed ="
                 f" {self._p.max_speed:g} rad/s) in this step; (q, dq)",

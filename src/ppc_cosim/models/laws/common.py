@@ -22,7 +22,6 @@ equivalent control (dS/dt = 0 on the nominal model) plus the reaching law.
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -32,7 +31,7 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 
 from ...errors import NonFiniteError, ParameterError
-from ..params import field_default, finite, parameter, vector
+from ..params import all_finite, field_default, finite, parameter, vector
 from ..robot import RobotModel
 
 __all__ = [
@@ -104,12 +103,6 @@ def terminal_powers(e: list[float], exponents: np.ndarray, guard: float) -> tupl
 def terminal_exponents(exponent: float, n: int) -> np.ndarray:
     """The exponents of :func:`terminal_powers` for k on n joints: k n times, then k - 1 n times."""
     return np.array([exponent] * n + [exponent - 1.0] * n)
-
-
-def _all_finite(values: list[float]) -> bool:
-    """True if no float of ``values`` is NaN or infinite: a NaN or an infinity makes their sum
-    non-finite; a non-finite sum of finite floats (an overflow) is told apart element by element."""
-    return math.isfinite(sum(values)) or all(map(math.isfinite, values))
 
 
 # --- parameter dataclasses (fields: ppc_cosim.models.params.parameter) ---------------------
@@ -232,11 +225,11 @@ class ControlLaw(ABC):
 
     def _sample(self, t: float, inputs: np.ndarray) -> Computed:
         """(output, pending rates) of the (5, n) float inputs; raises naming a non-finite input or tau."""
-        if not _all_finite(inputs.ravel().tolist()):
+        if not all_finite(inputs.ravel().tolist()):
             self._checked_inputs(t, tuple(inputs))  # raises, naming the first non-finite input
         output, pending = self._compute(float(t), inputs)
         tau = output.tau.tolist()
-        if not _all_finite(tau):
+        if not all_finite(tau):
             raise NonFiniteError("output tau", t, tau)
         return output, pending
 
